@@ -11,12 +11,16 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
+import numpy as np
 import pytest
 from numba.core.registry import CPUDispatcher
 
 import hevsim
 from hevsim.architectures import ARCHITECTURES
+from hevsim.core import layout as L
 from hevsim.core.jit import JIT_DISABLED
+from hevsim.sim.config import SimulationConfig
+from hevsim.sim.pack import new_run_arrays, pack, run_compiled
 
 pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="kernels are plain Python")
 
@@ -52,6 +56,25 @@ def test_the_specialised_loop_counts_references_only_where_it_allocates(vehicle_
         nrt = d.targetoptions.get("_nrt", True)
         base = name.split("__")[0]
         assert nrt is (base in ALLOCATING), f"{vehicle_name}: {name} has _nrt={nrt}"
+
+
+@pytest.mark.parametrize("vehicle_name", ["baseline", "hev", "bev", "cx5_at"])
+def test_no_state_changes_above_what_the_architecture_integrates(vehicle_name):
+    """States at and above ``Architecture.n_states`` are not integrated (they belong to other
+    architectures): the plant must give them no derivative and start them at zero."""
+    vehicle = hevsim.load_vehicle(vehicle_name)
+    n_states = vehicle.architecture.n_states
+    for _, index, _ in vehicle.architecture.audit_terms:
+        assert index < n_states, f"{vehicle_name}: audit state {index} is not integrated"
+    run = pack(vehicle, hevsim.load_cycle("FTP-75"), SimulationConfig())
+    arrays = new_run_arrays(run)
+    x, _ = run_compiled(run, arrays)  # a state and held inputs from the end of a whole cycle
+    assert not run.x0[n_states:].any()
+    for state in (run.x0, x):
+        dx = np.zeros(L.N_STATES)
+        run.kernels.plant_derivatives(state, arrays.u, run.p, run.tab, dx, np.zeros(L.N_STATES))
+        assert dx[:n_states].any()
+        assert not dx[n_states:].any(), f"{vehicle_name}: derivative above n_states={n_states}"
 
 
 def test_every_architecture_is_checked():

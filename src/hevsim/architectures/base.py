@@ -66,6 +66,9 @@ class Architecture:
         key paths of common tables it does not read (refused unless left at the default)
     fast_fidelity_refused : str
         why the fast fidelity (one fixed 4 ms step) cannot run it; empty when it can
+    n_states : int
+        the solvers integrate states ``0 .. n_states - 1`` (its components own none above), so
+        states appended to the layout for another architecture cost this one nothing
     """
 
     name: str
@@ -82,6 +85,7 @@ class Architecture:
     optional_tables: tuple[str, ...] = ()
     unused_fields: tuple[str, ...] = ()
     fast_fidelity_refused: str = ""
+    n_states: int = L.N_STATES
 
     def pack(self, vehicle) -> Packing:
         """The vehicle's components packed in order (the run's settings come on top)."""
@@ -93,6 +97,7 @@ class Architecture:
     def kernels(self, vehicle) -> SimpleNamespace:
         """The compiled loop for this vehicle's variant of the architecture."""
         variant, bindings = self.bindings(vehicle)
+        bindings = {**bindings, "N_ACTIVE_STATES": self.n_states}
         return _compiled(variant, tuple(sorted(bindings.items(), key=lambda kv: kv[0])))
 
 

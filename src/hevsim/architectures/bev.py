@@ -280,5 +280,6 @@ ARCHITECTURE = Architecture(
     channels=MACHINE_LOG + BATTERY_LOG,
     has_engine=False,
     has_battery=True,
+    n_states=L.N_PAPER_STATES,
     unused_fields=("rates.tcu_period_s",),  # a single reduction has no TCU
 )

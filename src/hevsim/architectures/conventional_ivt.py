@@ -189,4 +189,5 @@ ARCHITECTURE = Architecture(
     channels=IVT_CHANNELS,
     has_engine=True,
     has_battery=False,
+    n_states=L.N_PAPER_STATES,
 )

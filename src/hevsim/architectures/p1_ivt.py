@@ -421,4 +421,5 @@ ARCHITECTURE = Architecture(
     channels=IVT_CHANNELS + ISA_LOG + BATTERY_LOG,
     has_engine=True,
     has_battery=True,
+    n_states=L.N_PAPER_STATES,
 )

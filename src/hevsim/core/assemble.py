@@ -57,7 +57,8 @@ def specialise(name: str, templates, bindings: dict) -> SimpleNamespace:
         plain functions that call hooks, and each other, by name
     bindings : dict
         hook name -> compiled kernel, or a :func:`template` (then compiled here too, with the
-        same bindings); every name of :data:`HOOKS` must be bound
+        same bindings); every name of :data:`HOOKS` must be bound. A name may also bind a
+        number the templates read as a global constant (``N_ACTIVE_STATES``)
 
     Returns
     -------
@@ -95,4 +96,5 @@ def specialise(name: str, templates, bindings: dict) -> SimpleNamespace:
     for namespace in namespaces:
         namespace.update(hooks)
         namespace.update(compiled)
-    return SimpleNamespace(**compiled, **{h: f for h, f in hooks.items() if h not in compiled})
+    kernels = {h: f for h, f in hooks.items() if h not in compiled and callable(f)}
+    return SimpleNamespace(**compiled, **kernels)

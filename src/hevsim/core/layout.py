@@ -42,6 +42,9 @@ X_E_GEARBOX_LOSS = 29  # gear mesh, bearing and pump loss of a stepped gearbox
 X_E_SHIFT_LOSS = 30  # slip of the gearbox's shift clutches
 X_E_TURBINE_KINETIC = 31  # kinetic energy of the turbine shaft, set at each communication point
 N_STATES = 32
+#: the paper's states (0 .. X_E_REGEN): an architecture without the stepped automatic's appended
+#: states integrates only these (``Architecture.n_states``)
+N_PAPER_STATES = X_E_REGEN + 1
 N_AUDIT_FIRST = X_E_FUEL
 
 # --- algebraic outputs of one derivative evaluation (sensors and log) ---

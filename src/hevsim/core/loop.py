@@ -40,6 +40,11 @@ TEMPLATE_NAMES = (
 
 N_CONTROLLED = L.X_DISTANCE  # states below this index are error-controlled
 
+#: states the solvers integrate, 0 .. N_ACTIVE_STATES - 1: bound per architecture variant by
+#: ``specialise`` (``Architecture.n_states``), so states appended for one architecture cost the
+#: others nothing; this default integrates them all
+N_ACTIVE_STATES = L.N_STATES
+
 
 @template
 def heun_euler_interval(x, u, p, tab, dt, h_try, atol, work, aux, status, k1_ready):
@@ -62,7 +67,7 @@ def heun_euler_interval(x, u, p, tab, dt, h_try, atol, work, aux, status, k1_rea
     while t < dt * (1.0 - 1e-12):
         if h > dt - t:
             h = dt - t
-        for i in range(L.N_STATES):
+        for i in range(N_ACTIVE_STATES):
             xt[i] = x[i] + h * k1[i]
         plant_derivatives(xt, u, p, tab, k2, aux)
         # accept on comparisons alone; the error ratio (divisions) is needed only to grow a
@@ -84,7 +89,7 @@ def heun_euler_interval(x, u, p, tab, dt, h_try, atol, work, aux, status, k1_rea
         if err <= 1.0 or n_sub >= max_sub:
             if n_sub >= max_sub and err > 1.0:
                 status[L.S_SUBSTEP_LIMIT] += 1.0
-            for i in range(L.N_STATES):
+            for i in range(N_ACTIVE_STATES):
                 x[i] = x[i] + 0.5 * h * (k1[i] + k2[i])
             t += h
             status[L.S_SOLVER_STEPS] += 1.0
@@ -118,16 +123,16 @@ def rk4_interval(x, u, p, tab, dt, n_sub, work, aux, status, k1_ready):
     for i_sub in range(n_sub):
         if i_sub > 0 or not k1_ready:
             plant_derivatives(x, u, p, tab, k1, aux)
-        for i in range(L.N_STATES):
+        for i in range(N_ACTIVE_STATES):
             xt[i] = x[i] + 0.5 * h * k1[i]
         plant_derivatives(xt, u, p, tab, k2, aux)
-        for i in range(L.N_STATES):
+        for i in range(N_ACTIVE_STATES):
             xt[i] = x[i] + 0.5 * h * k2[i]
         plant_derivatives(xt, u, p, tab, k3, aux)
-        for i in range(L.N_STATES):
+        for i in range(N_ACTIVE_STATES):
             xt[i] = x[i] + h * k3[i]
         plant_derivatives(xt, u, p, tab, k4, aux)
-        for i in range(L.N_STATES):
+        for i in range(N_ACTIVE_STATES):
             x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         status[L.S_SOLVER_STEPS] += 1.0
     return h
@@ -148,10 +153,10 @@ def heun_interval(x, u, p, tab, dt, work, aux, status, k1_ready):
     xt = work[2]
     if not k1_ready:
         plant_derivatives(x, u, p, tab, k1, aux)
-    for i in range(L.N_STATES):
+    for i in range(N_ACTIVE_STATES):
         xt[i] = x[i] + dt * k1[i]
     plant_derivatives(xt, u, p, tab, k2, aux)
-    for i in range(L.N_STATES):
+    for i in range(N_ACTIVE_STATES):
         x[i] = x[i] + 0.5 * dt * (k1[i] + k2[i])
     status[L.S_SOLVER_STEPS] += 1.0
 
