@@ -22,15 +22,19 @@ from ..components import maps
 from ..components.automatic_kernels import AUDIT_TERMS as AT_AUDIT
 from ..components.automatic_kernels import LOG_CHANNELS as AT_LOG
 from ..components.automatic_kernels import (
+    KIND_AMT,
+    P_GB_KIND,
     P_LOCKUP_CAPACITY,
     P_LOCKUP_INV_SLIP,
     P_N_GEARS,
     P_TURBINE_INERTIA,
+    amt_engine_torque,
     automatic_dynamics,
     converter_torques,
     gear_ratio,
     pack_converter,
     pack_gearbox,
+    pack_launch_clutch,
     shift_events,
     shift_torque_reduction,
     tcu_step,
@@ -52,6 +56,7 @@ from ..components.engine_kernels import LOG_CHANNELS as ENGINE_LOG
 from ..components.engine_kernels import STATES as ENGINE_STATES
 from ..components.engine_kernels import clamp_shaft_at_rest, ecu_step
 from ..components.grids import grid_descriptor
+from ..components.launch_clutch import LaunchClutchParams
 from ..components.torque_converter import converter_curves, converter_torques_n_m
 from ..controllers.driver_kernels import driver_step
 from ..controllers.supervisor_kernels import (
@@ -107,12 +112,28 @@ def derivatives(x, u, p, tab, dx, aux):
 @kernel
 def scheduled_gear(cs, p, tab, v, pedal, dt):
     """The shift schedule: one gear up above the upshift line, one down below the downshift
-    line (both linear in the filtered pedal); a shift reversing the last one waits."""
+    line (both linear in the filtered pedal); a shift reversing the last one waits. An AMT's
+    every shift interrupts the drive: it waits after any shift, and a downshift goes straight
+    to the lowest gear whose line is crossed (a kickdown is one interruption, not several)."""
     gear = cs[C_GEAR_CMD]
     cs[C_TIME_IN_GEAR] += dt
     n = p[P_N_GEARS]
     may_up = cs[C_LAST_SHIFT_DIR] >= 0.0 or cs[C_TIME_IN_GEAR] >= p[P_MIN_TIME_IN_GEAR]
     may_down = cs[C_LAST_SHIFT_DIR] <= 0.0 or cs[C_TIME_IN_GEAR] >= p[P_MIN_TIME_IN_GEAR]
+    if p[P_GB_KIND] > KIND_AMT - 0.5:
+        if cs[C_TIME_IN_GEAR] < p[P_MIN_TIME_IN_GEAR]:
+            return gear
+        low = gear
+        while low > 1.0:
+            v_down = lookup2(tab, p, L.T_DOWNSHIFT_SPEED, 1.0, 1.0, 0.0, 1.0, low - 1.0, pedal)
+            if v >= v_down:
+                break
+            low -= 1.0
+        if low < gear:
+            cs[C_GEAR_CMD] = low
+            cs[C_TIME_IN_GEAR] = 0.0
+            cs[C_LAST_SHIFT_DIR] = -1.0
+            return low
     if gear < n and may_up:
         v_up = lookup2(tab, p, L.T_UPSHIFT_SPEED, 1.0, 1.0, 0.0, 1.0, gear, pedal)
         if v > v_up:
@@ -194,15 +215,21 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     r[L.R_LOCKUP] = lockup
     r[L.R_TURBINE_TORQUE] = t_tc + t_lu
     r[L.R_OUTPUT_SPEED] = w_out
+    r[L.R_ENGINE_SPEED] = w
+    r[L.R_INPUT_SPEED] = w_t
 
 
 @inline_kernel
 def local_step(u, r, cs, x, p, tab, dt, status):
-    """The 1 kHz units: ECU (with the TCU's torque reduction while upshifting) and BCU."""
+    """The 1 kHz units: ECU (with the TCU's torque reduction while upshifting, or an AMT's
+    torque interruption) and BCU."""
     t_request = r[L.R_ENGINE_TORQUE]
-    cut = shift_torque_reduction(u, x, p, tab)
-    if cut > 0.0:
-        r[L.R_ENGINE_TORQUE] = t_request - cut if t_request > cut else 0.0
+    if p[P_GB_KIND] > KIND_AMT - 0.5:
+        r[L.R_ENGINE_TORQUE] = amt_engine_torque(u, x, p, tab, t_request)
+    else:
+        cut = shift_torque_reduction(u, x, p, tab)
+        if cut > 0.0:
+            r[L.R_ENGINE_TORQUE] = t_request - cut if t_request > cut else 0.0
     ecu_step(u, r, cs, x, p, tab, dt)
     r[L.R_ENGINE_TORQUE] = t_request
     bcu_step(u, r, p)
@@ -229,18 +256,23 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def wheel_torque_envelope_n_m(engine, converter, gearbox, wheel_radius_m):
+def wheel_torque_envelope_n_m(engine, launch, gearbox, wheel_radius_m):
     """Most wheel torque [N m] at each speed of :data:`ENVELOPE_SPEED_GRID_M_S`: the best
-    gear at full load, the converter multiplying below its coupling point (what the full
-    accelerator asks for)."""
+    gear at full load, below its launch speed the converter multiplying (``launch`` a
+    :class:`TorqueConverterParams`) or the launch clutch slipping at the full-load launch
+    speed (a :class:`LaunchClutchParams`): what the full accelerator asks for."""
     engine_map = maps.engine_map(engine)
-    curves = converter_curves(converter)
     w_grid = engine_map.speed_grid_rad_s
     t_full = engine_map.full_load_torque_n_m
     w_max = engine.max_speed_rpm * RAD_S_PER_RPM
-    # stall: the speed where the converter absorbs the full-load torque at SR = 0
-    absorbed = curves.capacity_n_m_s2[0] * w_grid**2
-    w_stall = float(np.interp(0.0, absorbed - t_full, w_grid))
+    if isinstance(launch, LaunchClutchParams):
+        curves = None
+        w_stall = launch.launch_speed_full_rpm * RAD_S_PER_RPM
+    else:
+        # stall: the speed where the converter absorbs the full-load torque at SR = 0
+        curves = converter_curves(launch)
+        absorbed = curves.capacity_n_m_s2[0] * w_grid**2
+        w_stall = float(np.interp(0.0, absorbed - t_full, w_grid))
     k = gearbox.final_drive_ratio / wheel_radius_m
     best = np.zeros_like(ENVELOPE_SPEED_GRID_M_S)
     for ratio, eta in zip(gearbox.gear_ratios, gearbox.gear_efficiencies, strict=True):
@@ -248,20 +280,31 @@ def wheel_torque_envelope_n_m(engine, converter, gearbox, wheel_radius_m):
         w_e = np.maximum(w_t, w_stall)
         t_e = np.interp(w_e, w_grid, t_full)
         sr = np.minimum(w_t / w_e, 1.0)
-        tr = np.maximum(np.interp(sr, curves.speed_ratio, curves.torque_ratio), 1.0)
+        tr = 1.0
+        if curves is not None:
+            tr = np.maximum(np.interp(sr, curves.speed_ratio, curves.torque_ratio), 1.0)
         t_wheel = np.where(
             w_t <= w_max,
             gearbox.final_drive_ratio * gearbox.final_drive_efficiency * ratio * eta * tr * t_e,
             0.0,
         )
         best = np.maximum(best, t_wheel)
-    if converter_torques_n_m(curves, converter, w_stall, 0.0)[0] <= 0.0:
+    if curves is not None and converter_torques_n_m(curves, launch, w_stall, 0.0)[0] <= 0.0:
         raise ValueError("converter absorbs no torque at stall")
     return best
 
 
+def launch_element(vehicle):
+    """What launches the car: the torque converter (automatic) or the launch clutch."""
+    return vehicle.torque_converter if vehicle.gearbox.is_automatic else vehicle.launch_clutch
+
+
 def pack_converter_of(vehicle, packing) -> None:
-    """The torque converter and its lock-up clutch."""
+    """The torque converter and its lock-up clutch, or a DCT's or AMT's launch clutch."""
+    if not vehicle.gearbox.is_automatic:
+        peak_n_m = float(np.max(packing.maps["engine_map"].full_load_torque_n_m))
+        pack_launch_clutch(vehicle.launch_clutch, peak_n_m, packing.p, packing.tables)
+        return
     curves = converter_curves(vehicle.torque_converter)
     packing.maps["converter_curves"] = curves
     pack_converter(vehicle.torque_converter, curves, packing.p, packing.tables)
@@ -300,7 +343,7 @@ def pack_supervisor_of(vehicle, packing) -> None:
     packing.tables[L.T_UPSHIFT_SPEED] = up
     packing.tables[L.T_DOWNSHIFT_SPEED] = down
     envelope = wheel_torque_envelope_n_m(
-        vehicle.engine, vehicle.torque_converter, vehicle.gearbox, vehicle.body.wheel_radius_m
+        vehicle.engine, launch_element(vehicle), vehicle.gearbox, vehicle.body.wheel_radius_m
     )
     p[L.P_V_GRID0], p[L.P_V_INV_DV] = grid_descriptor(ENVELOPE_SPEED_GRID_M_S, "AT speed")
     packing.tables[L.T_MAX_WHEEL_TORQUE] = envelope
@@ -336,10 +379,9 @@ def _summary(vehicle, packing, x0, x1, status, audit, duration_s):
 
 ARCHITECTURE = Architecture(
     name="conventional_at",
-    description="engine, torque converter with lock-up, stepped automatic (issue 14)",
+    description="engine, stepped gearbox: automatic with torque converter, DCT or AMT (issue 14)",
     required_tables=(
         "engine",
-        "torque_converter",
         "gearbox",
         "shift_schedule",
         "body",
@@ -361,6 +403,7 @@ ARCHITECTURE = Architecture(
     channels=ENGINE_LOG + AT_LOG + ("mode", "wheel_power_demand_w"),
     has_engine=True,
     has_battery=False,
+    optional_tables=("torque_converter", "launch_clutch"),
     unused_fields=(
         "supervisor.governor_gain_n_m_per_rad_s",
         "supervisor.engine_speed_rate_up_rpm_s",

@@ -20,7 +20,8 @@ from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .gearbox import GearboxParams
 from .grids import grid_descriptor
-from .torque_converter import ConverterCurves, TorqueConverterParams
+from .launch_clutch import LaunchClutchParams
+from .torque_converter import SPEED_RATIO_GRID, ConverterCurves, TorqueConverterParams
 
 #: the architecture's parameter slots (P_ARCH + i)
 P_TURBINE_INERTIA = L.P_ARCH + 0  # [kg m2]
@@ -34,6 +35,18 @@ P_N_GEARS = L.P_ARCH + 7
 P_TORQUE_PHASE = L.P_ARCH + 8  # [s]
 P_INERTIA_PHASE = L.P_ARCH + 9  # [s]
 P_TCU_PERIOD = L.P_ARCH + 10  # [s]
+# gearbox variants (appended): the kind, and the DCT's / AMT's launch control
+P_GB_KIND = L.P_ARCH + 16  # KIND_AUTOMATIC, KIND_DCT or KIND_AMT
+P_LAUNCH_SPEED = L.P_ARCH + 17  # engine speed held at a launch with no torque [rad/s]
+P_LAUNCH_SPEED_SLOPE = L.P_ARCH + 18  # its rise per N m of engine torque request [rad/s/N m]
+P_LAUNCH_GAIN = L.P_ARCH + 19  # clutch torque per rad/s above the launch speed [N m s/rad]
+
+KIND_AUTOMATIC = 0.0
+KIND_DCT = 1.0
+KIND_AMT = 2.0
+KINDS = {"automatic": KIND_AUTOMATIC, "dct": KIND_DCT, "amt": KIND_AMT}
+#: a closed launch clutch opens when the input shaft falls below this share of idle speed
+LAUNCH_OPEN_IDLE_SHARE = 0.9
 
 #: a shift whose inertia phase lasts this many times its nominal duration is synchronised
 SHIFT_TIMEOUT = 4.0
@@ -45,7 +58,11 @@ SHIFT_FORCED = 3.0
 
 AUDIT_TERMS = (
     ("converter_loss_j", L.X_E_CONVERTER_LOSS, "torque converter, hydrodynamic (open)"),
-    ("lockup_clutch_loss_j", L.X_E_CLUTCH_LOSS, "converter lock-up clutch slip"),
+    (
+        "lockup_clutch_loss_j",
+        L.X_E_CLUTCH_LOSS,
+        "converter lock-up clutch slip (DCT, AMT: the launch clutch's)",
+    ),
     ("gearbox_loss_j", L.X_E_GEARBOX_LOSS, "gear mesh and spin losses"),
     ("shift_clutch_loss_j", L.X_E_SHIFT_LOSS, "shift-clutch slip (torque and inertia phases)"),
     ("final_drive_loss_j", L.X_E_FINAL_DRIVE_LOSS, "final drive"),
@@ -257,50 +274,126 @@ def shift_torque_reduction(u, x, p, tab):
     return p[L.P_INPUT_INERTIA] * x[L.X_INPUT_SPEED] * step / p[P_INERTIA_PHASE]
 
 
+@inline_kernel
+def launch_clutch_command(u, r, p):
+    """Launch-clutch engagement of a DCT or an AMT (0..1) from the engine and input-shaft
+    speeds on the bus: closed (and kept closed) once the slip is within twice the slip band
+    above idle; opened below idle or with nothing asked at standstill; otherwise torque-
+    controlled so that the engine holds its launch speed (see
+    :mod:`hevsim.components.launch_clutch`)."""
+    w_e = r[L.R_ENGINE_SPEED]
+    w_in = r[L.R_INPUT_SPEED]
+    w_idle = p[L.P_IDLE_SPEED]
+    if u[L.U_LOCKUP] >= 1.0 and w_in >= LAUNCH_OPEN_IDLE_SHARE * w_idle:
+        return 1.0
+    if w_in >= w_idle and abs(w_e - w_in) * p[P_LOCKUP_INV_SLIP] <= 2.0:
+        return 1.0
+    t_req = r[L.R_ENGINE_TORQUE]
+    if t_req <= 0.0:
+        return 0.0
+    w_launch = p[P_LAUNCH_SPEED] + p[P_LAUNCH_SPEED_SLOPE] * t_req
+    t_c = t_req + p[P_LAUNCH_GAIN] * (w_e - w_launch)
+    return clip(t_c / p[P_LOCKUP_CAPACITY], 0.0, 1.0)
+
+
+@inline_kernel
+def amt_engine_torque(u, x, p, tab, t_request):
+    """Engine torque request [N m] through an AMT's shift: ramped down with the clutch closed
+    (torque phase), the engine brought to the new gear's speed with the clutch open
+    (inertia phase: the synchroniser), ramped up again as the clutch closes."""
+    phase = u[L.U_SHIFT_PHASE]
+    if phase < 0.5:
+        if u[L.U_AMT_REENGAGE] <= 0.0:
+            return t_request
+        return t_request * (1.0 - u[L.U_AMT_REENGAGE])
+    if phase < 1.5:
+        share = 1.0 - u[L.U_SHIFT_TIME] / p[P_TORQUE_PHASE]
+        return t_request * share if share > 0.0 else 0.0
+    k = p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS]
+    w_target = gear_ratio(p, tab, u[L.U_GEAR_NEXT]) * k * x[L.X_VEHICLE_SPEED]
+    return p[L.P_INPUT_INERTIA] * (w_target - x[L.X_INPUT_SPEED]) / p[P_INERTIA_PHASE]
+
+
+@inline_kernel
+def start_inertia_phase(u, p, tab, gear, nxt, t_hand, w_out):
+    """Enter the inertia phase toward gear ``nxt`` with the slipping clutch's ratio and torque."""
+    u[L.U_SHIFT_PHASE] = SHIFT_INERTIA_PHASE
+    g_s, t_s = inertia_phase_torque(
+        p, tab, nxt > gear, gear_ratio(p, tab, gear), gear_ratio(p, tab, nxt), t_hand, w_out
+    )
+    u[L.U_SHIFT_RATIO] = g_s
+    u[L.U_SHIFT_TORQUE] = t_s
+
+
 @kernel
 def tcu_step(u, r, p, tab):
     """Transmission control (8 ms): runs a shift to the SCU's gear one gear at a time (torque
-    phase, inertia phase), and the lock-up clutch (released while shifting)."""
+    phase, inertia phase), and the lock-up clutch (released while shifting); a DCT's or AMT's
+    launch clutch by its launch control, an AMT's shift as a torque interruption."""
     dt = p[P_TCU_PERIOD]
+    kind = p[P_GB_KIND]
     phase = u[L.U_SHIFT_PHASE]
     gear = u[L.U_GEAR]
     t_hand = r[L.R_TURBINE_TORQUE]
     w_out = r[L.R_OUTPUT_SPEED]
+    amt = kind > 1.5
+    if amt:
+        # the synchroniser works on the input shaft alone: the clutch carries nothing
+        t_hand = 0.0 if phase > 1.5 else t_hand
+        if phase < 0.5 and u[L.U_AMT_REENGAGE] > 0.0:
+            left = u[L.U_AMT_REENGAGE] - dt / p[P_TORQUE_PHASE]
+            u[L.U_AMT_REENGAGE] = left if left > 0.0 else 0.0
+            u[L.U_LOCKUP] = 1.0 - u[L.U_AMT_REENGAGE]
+            return
+    elif kind > 0.5:
+        u[L.U_LOCKUP] = launch_clutch_command(u, r, p)
     if phase < 0.5:
         target = clip(r[L.R_GEAR], 1.0, p[P_N_GEARS])
         if target != gear:
             nxt = gear + 1.0 if target > gear else gear - 1.0
+            if amt:
+                nxt = target  # through neutral: any gear is one shift away
             u[L.U_GEAR_NEXT] = nxt
             u[L.U_SHIFT_TIME] = 0.0
             u[L.U_SHIFT_TORQUE] = 0.0
-            u[L.U_LOCKUP] = 0.0
-            if nxt > gear and t_hand > 0.0:
+            if kind < 0.5:
+                u[L.U_LOCKUP] = 0.0
+            if amt:
+                # re-engage after the shift only a clutch that was closed before it
+                u[L.U_AMT_REENGAGE] = 1.0 if u[L.U_LOCKUP] >= 1.0 else 0.0
+            if (nxt > gear or amt) and t_hand > 0.0:
                 u[L.U_SHIFT_PHASE] = SHIFT_TORQUE_PHASE
             else:
-                u[L.U_SHIFT_PHASE] = SHIFT_INERTIA_PHASE
-                g_s, t_s = inertia_phase_torque(
-                    p,
-                    tab,
-                    nxt > gear,
-                    gear_ratio(p, tab, gear),
-                    gear_ratio(p, tab, nxt),
-                    t_hand,
-                    w_out,
-                )
-                u[L.U_SHIFT_RATIO] = g_s
-                u[L.U_SHIFT_TORQUE] = t_s
+                if amt:
+                    u[L.U_LOCKUP] = 0.0
+                start_inertia_phase(u, p, tab, gear, nxt, t_hand, w_out)
             return
-        u[L.U_LOCKUP] = clip(r[L.R_LOCKUP], 0.0, 1.0)
+        if kind < 0.5:
+            u[L.U_LOCKUP] = clip(r[L.R_LOCKUP], 0.0, 1.0)
+        elif amt:
+            u[L.U_LOCKUP] = launch_clutch_command(u, r, p)
         return
-    u[L.U_LOCKUP] = 0.0
+    if kind < 0.5:
+        u[L.U_LOCKUP] = 0.0
     u[L.U_SHIFT_TIME] += dt
     nxt = u[L.U_GEAR_NEXT]
     if phase < 1.5:
         frac = u[L.U_SHIFT_TIME] / p[P_TORQUE_PHASE]
+        if amt:
+            # until the clutch opens, the gear to go to follows the schedule (a kickdown over
+            # several gears is one shift)
+            target = clip(r[L.R_GEAR], 1.0, p[P_N_GEARS])
+            if target != gear:
+                u[L.U_GEAR_NEXT] = target
+                nxt = target
         if frac < 1.0:
-            u[L.U_SHIFT_TORQUE] = frac * (t_hand if t_hand > 0.0 else 0.0)
+            # an AMT has no on-coming clutch: its engine torque is ramped down instead
+            u[L.U_SHIFT_TORQUE] = 0.0 if amt else frac * (t_hand if t_hand > 0.0 else 0.0)
             return
         u[L.U_SHIFT_PHASE] = SHIFT_INERTIA_PHASE
+        if amt:
+            u[L.U_LOCKUP] = 0.0
+            t_hand = 0.0
     if u[L.U_SHIFT_PHASE] < 2.5:
         g_s, t_s = inertia_phase_torque(
             p, tab, nxt > gear, gear_ratio(p, tab, gear), gear_ratio(p, tab, nxt), t_hand, w_out
@@ -324,8 +417,28 @@ def pack_converter(params: TorqueConverterParams, curves: ConverterCurves, p, ta
     tables[L.T_TC_CAPACITY] = curves.capacity_n_m_s2
 
 
+def pack_launch_clutch(params: LaunchClutchParams, peak_torque_n_m: float, p, tables) -> None:
+    """A DCT's or AMT's launch clutch in the converter's place: the lock-up clutch's slots
+    hold the clutch, the converter's curves pass no torque, the turbine is the input shaft;
+    the launch speed rises to its full-load value at the engine's ``peak_torque_n_m``."""
+    p[P_TURBINE_INERTIA] += params.driven_inertia_kg_m2
+    _, p[P_TC_INV_DSR] = grid_descriptor(SPEED_RATIO_GRID, "converter speed ratio")
+    p[P_TC_COAST_FACTOR] = 0.0
+    p[P_LOCKUP_CAPACITY] = params.capacity_n_m
+    p[P_LOCKUP_INV_SLIP] = 1.0 / (params.slip_band_rpm * RAD_S_PER_RPM)
+    p[L.P_TAU_CLUTCH] = params.time_constant_s
+    w0 = params.launch_speed_rpm * RAD_S_PER_RPM
+    w1 = params.launch_speed_full_rpm * RAD_S_PER_RPM
+    p[P_LAUNCH_SPEED] = w0
+    p[P_LAUNCH_SPEED_SLOPE] = (w1 - w0) / peak_torque_n_m
+    p[P_LAUNCH_GAIN] = params.launch_gain_n_m_per_rpm / RAD_S_PER_RPM
+    tables[L.T_TC_TORQUE_RATIO] = np.ones_like(SPEED_RATIO_GRID)
+    tables[L.T_TC_CAPACITY] = np.zeros_like(SPEED_RATIO_GRID)
+
+
 def pack_gearbox(params: GearboxParams, tcu_period_s: float, p, tables) -> None:
     """The gearbox's and final drive's slots of ``p`` and their tables."""
+    p[P_GB_KIND] = KINDS[params.kind]
     p[L.P_FINAL_DRIVE_RATIO] = params.final_drive_ratio
     p[L.P_FINAL_DRIVE_EFFICIENCY] = params.final_drive_efficiency
     p[P_GB_SPIN_TORQUE] = params.spin_loss_torque_n_m

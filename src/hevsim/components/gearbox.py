@@ -1,5 +1,16 @@
-"""Stepped automatic gearbox: N forward ratios, a load efficiency per gear and a spin loss,
-clutch-to-clutch shifts, and the final drive (parameters).
+"""Stepped gearbox: N forward ratios, a load efficiency per gear and a spin loss, the shift
+kind, and the final drive (parameters).
+
+``kind`` says how it is launched and shifted:
+
+* ``"automatic"`` -- a planetary automatic behind a torque converter, clutch-to-clutch shifts;
+* ``"dct"`` -- a dual-clutch gearbox: no converter, the on-coming clutch slips at launch
+  (``[launch_clutch]``), clutch-to-clutch shifts as the automatic's (one clutch per half
+  gearbox, the next gear preselected);
+* ``"amt"`` -- an automated manual: one dry clutch (``[launch_clutch]``) and synchronisers; a
+  shift interrupts the torque: engine torque ramped down over ``torque_phase_s``, clutch open,
+  the synchroniser brings the input shaft to the new gear over ``inertia_phase_s``, clutch closed
+  and torque ramped up again over ``torque_phase_s``.
 
 Loss at the gearbox input, whatever the direction of the power:
 
@@ -24,14 +35,20 @@ References
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, field_validator, model_validator
 
 from ..params import Params, tuple_from_array
 
 
 class GearboxParams(Params):
-    """A stepped automatic gearbox with its final drive."""
+    """A stepped gearbox with its final drive."""
 
+    kind: Literal["automatic", "dct", "amt"] = Field(
+        "automatic",
+        description="automatic (torque converter), dct (dual clutch) or amt (automated manual)",
+    )
     gear_ratios: tuple[float, ...] = Field(
         ..., min_length=3, max_length=10, description="input:output speed ratio of each gear [-]"
     )
@@ -52,10 +69,17 @@ class GearboxParams(Params):
         0.05, ge=0.0, le=5.0, description="gearbox output side, before the final drive [kg m2]"
     )
     torque_phase_s: float = Field(
-        0.15, gt=0.0, le=2.0, description="torque phase of an upshift under power [s]"
+        0.15,
+        gt=0.0,
+        le=2.0,
+        description="torque phase of an upshift under power [s] (AMT: each torque ramp)",
     )
     inertia_phase_s: float = Field(
-        0.35, gt=0.0, le=3.0, description="inertia phase: the input speed moves to the new gear [s]"
+        0.35,
+        gt=0.0,
+        le=3.0,
+        description="inertia phase: the input speed moves to the new gear [s] (AMT: the "
+        "synchroniser's time)",
     )
     mass_kg: float = Field(80.0, ge=0.0, le=500.0, description="gearbox dry mass [kg]")
 
@@ -76,6 +100,11 @@ class GearboxParams(Params):
                 f"gear_efficiencies must lie in (0.8, 1], got {self.gear_efficiencies}"
             )
         return self
+
+    @property
+    def is_automatic(self) -> bool:
+        """True for a planetary automatic behind a torque converter."""
+        return self.kind == "automatic"
 
     @property
     def n_gears(self) -> int:

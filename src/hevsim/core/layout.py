@@ -77,8 +77,10 @@ U_SHIFT_PHASE = 13  # 0 in gear, 1 torque phase, 2 inertia phase, 3 sync forced 
 U_SHIFT_TORQUE = 14  # torque of the slipping shift clutch at the gearbox input [N m]
 U_SHIFT_RATIO = 15  # ratio of the gear whose clutch slips in the inertia phase [-]
 U_SHIFT_TIME = 16  # time since the shift began [s]
-U_LOCKUP = 17  # converter lock-up clutch command 0..1
-N_INPUTS = 18
+U_LOCKUP = 17  # converter lock-up clutch command 0..1 (DCT, AMT: the launch clutch's)
+# gearbox variants (appended): the AMT's clutch re-engagement after a shift
+U_AMT_REENGAGE = 18  # share of the clutch re-engagement still to go, 1 -> 0 (0: none)
+N_INPUTS = 19
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -197,7 +199,7 @@ P_DRV_COAST_BAND = 107  # accelerator-loop output between -band and 0 coasts, no
 P_DRV_BRAKE_RATE = 108  # fastest rise of the brake pedal [1/s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
 P_ARCH = 109
-N_ARCH_PARAMS = 16
+N_ARCH_PARAMS = 24  # raised from 16 for the DCT and AMT (gearbox variants)
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
 P_TABLES = P_ARCH + N_ARCH_PARAMS
@@ -245,7 +247,10 @@ R_GEAR = 10  # gear wanted
 R_LOCKUP = 11  # lock-up clutch wanted 0..1
 R_TURBINE_TORQUE = 12  # estimated torque into the gearbox [N m]
 R_OUTPUT_SPEED = 13  # gearbox output speed [rad/s]
-N_REQUESTS = 14
+# gearbox variants (appended): the speeds the TCU's launch-clutch control reads over the bus
+R_ENGINE_SPEED = 14  # measured engine speed [rad/s]
+R_INPUT_SPEED = 15  # measured gearbox input-shaft speed [rad/s]
+N_REQUESTS = 16
 
 MODE_STANDSTILL = 0
 MODE_TRACTION = 1

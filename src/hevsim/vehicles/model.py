@@ -47,6 +47,7 @@ from ..components.body import BodyParams
 from ..components.cell_pack import CellPackParams
 from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
+from ..components.launch_clutch import LaunchClutchParams
 from ..components.isa import IsaParams
 from ..components.ivt import IvtParams
 from ..components.reduction import ReductionParams
@@ -185,6 +186,8 @@ class VehicleConfig(Params):
     torque_converter: TorqueConverterParams | None = None
     gearbox: GearboxParams | None = None
     shift_schedule: ShiftScheduleParams | None = None
+    # dual-clutch or automated manual gearbox (conventional_at, gearbox.kind "dct" / "amt")
+    launch_clutch: LaunchClutchParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -228,9 +231,22 @@ class VehicleConfig(Params):
                 raise ValueError("accessory.kind must be 'electrical' without an engine")
             return self
         if self.architecture_name == "conventional_at":
-            for table in ("torque_converter", "gearbox", "shift_schedule"):
+            for table in ("gearbox", "shift_schedule"):
                 if getattr(self, table) is None:
-                    raise ValueError(f"a stepped automatic needs [{table}]")
+                    raise ValueError(f"a stepped gearbox needs [{table}]")
+            kind = self.gearbox.kind
+            launch, other = (
+                ("torque_converter", "launch_clutch")
+                if kind == "automatic"
+                else ("launch_clutch", "torque_converter")
+            )
+            if getattr(self, launch) is None:
+                raise ValueError(f"gearbox.kind = {kind!r} needs [{launch}]")
+            if getattr(self, other) is not None:
+                raise ValueError(
+                    f"gearbox.kind = {kind!r} is launched by its [{launch}], not a "
+                    f"{other.replace('_', ' ')}: remove [{other}]"
+                )
             n_lines = len(self.shift_schedule.upshift_light_km_h)
             if n_lines != self.gearbox.n_gears - 1:
                 raise ValueError(
@@ -294,10 +310,11 @@ class VehicleConfig(Params):
                 "traction_battery.mass_kg": self.traction_battery.mass_kg,
             }
         if self.architecture_name == "conventional_at":
+            launch = "torque_converter" if self.gearbox.is_automatic else "launch_clutch"
             return {
                 "body.glider_mass_kg": self.body.glider_mass_kg,
                 "engine.mass_kg": self.engine.mass_kg,
-                "torque_converter.mass_kg": self.torque_converter.mass_kg,
+                f"{launch}.mass_kg": getattr(self, launch).mass_kg,
                 "gearbox.mass_kg": self.gearbox.mass_kg,
             }
         parts = {
