@@ -214,6 +214,10 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     r[L.R_GEAR] = gear
     r[L.R_LOCKUP] = lockup
     r[L.R_TURBINE_TORQUE] = t_tc + t_lu
+    if p[P_GB_KIND] > 0.5:
+        # a launch clutch couples the engine rigidly: the torque it passes includes the
+        # engine's inertia torque, so the TCU reads the engine's net torque request instead
+        r[L.R_TURBINE_TORQUE] = t_engine_req - t_acc
     r[L.R_OUTPUT_SPEED] = w_out
     r[L.R_ENGINE_SPEED] = w
     r[L.R_INPUT_SPEED] = w_t
@@ -224,14 +228,19 @@ def local_step(u, r, cs, x, p, tab, dt, status):
     """The 1 kHz units: ECU (with the TCU's torque reduction while upshifting, or an AMT's
     torque interruption) and BCU."""
     t_request = r[L.R_ENGINE_TORQUE]
+    fuel_request = r[L.R_FUEL_ON]
     if p[P_GB_KIND] > KIND_AMT - 0.5:
-        r[L.R_ENGINE_TORQUE] = amt_engine_torque(u, x, p, tab, t_request)
+        t_amt = amt_engine_torque(u, x, p, tab, t_request)
+        r[L.R_ENGINE_TORQUE] = t_amt
+        if t_amt < 0.0:
+            r[L.R_FUEL_ON] = 0.0  # the engine is to slow down with the clutch open: fuel cut
     else:
         cut = shift_torque_reduction(u, x, p, tab)
         if cut > 0.0:
             r[L.R_ENGINE_TORQUE] = t_request - cut if t_request > cut else 0.0
     ecu_step(u, r, cs, x, p, tab, dt)
     r[L.R_ENGINE_TORQUE] = t_request
+    r[L.R_FUEL_ON] = fuel_request
     bcu_step(u, r, p)
 
 

@@ -305,6 +305,10 @@ def amt_engine_torque(u, x, p, tab, t_request):
     if phase < 0.5:
         if u[L.U_AMT_REENGAGE] <= 0.0:
             return t_request
+        slip = x[L.X_INPUT_SPEED] - x[L.X_TURBINE_SPEED]
+        if abs(slip) * p[P_LOCKUP_INV_SLIP] > 2.0:
+            # the re-engaging clutch slips: the engine is brought to the input shaft's speed
+            return -p[L.P_INPUT_INERTIA] * slip / p[P_INERTIA_PHASE]
         return t_request * (1.0 - u[L.U_AMT_REENGAGE])
     if phase < 1.5:
         share = 1.0 - u[L.U_SHIFT_TIME] / p[P_TORQUE_PHASE]
@@ -312,6 +316,25 @@ def amt_engine_torque(u, x, p, tab, t_request):
     k = p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS]
     w_target = gear_ratio(p, tab, u[L.U_GEAR_NEXT]) * k * x[L.X_VEHICLE_SPEED]
     return p[L.P_INPUT_INERTIA] * (w_target - x[L.X_INPUT_SPEED]) / p[P_INERTIA_PHASE]
+
+
+@inline_kernel
+def amt_reengage(u, r, p, dt):
+    """An AMT's clutch closing after a shift (TCU): torque-controlled while it slips, its
+    torque ramped up to the driver's over ``torque_phase_s`` with a term that pulls the
+    engine to the input shaft's speed; closed once the slip is within twice the slip band."""
+    left = u[L.U_AMT_REENGAGE] - dt / p[P_TORQUE_PHASE]
+    left = left if left > 0.0 else 0.0
+    slip = r[L.R_ENGINE_SPEED] - r[L.R_INPUT_SPEED]
+    if abs(slip) * p[P_LOCKUP_INV_SLIP] <= 2.0:
+        u[L.U_LOCKUP] = 1.0
+        u[L.U_AMT_REENGAGE] = left
+        return
+    t_req = r[L.R_ENGINE_TORQUE] if r[L.R_ENGINE_TORQUE] > 0.0 else 0.0
+    t_c = (1.0 - left) * (t_req + p[P_LAUNCH_GAIN] * abs(slip))
+    u[L.U_LOCKUP] = clip(t_c / p[P_LOCKUP_CAPACITY], 0.0, 1.0)
+    # the ramp ends only with the clutch closed
+    u[L.U_AMT_REENGAGE] = left if left > 0.0 else 1e-9
 
 
 @inline_kernel
@@ -341,9 +364,7 @@ def tcu_step(u, r, p, tab):
         # the synchroniser works on the input shaft alone: the clutch carries nothing
         t_hand = 0.0 if phase > 1.5 else t_hand
         if phase < 0.5 and u[L.U_AMT_REENGAGE] > 0.0:
-            left = u[L.U_AMT_REENGAGE] - dt / p[P_TORQUE_PHASE]
-            u[L.U_AMT_REENGAGE] = left if left > 0.0 else 0.0
-            u[L.U_LOCKUP] = 1.0 - u[L.U_AMT_REENGAGE]
+            amt_reengage(u, r, p, dt)
             return
     elif kind > 0.5:
         u[L.U_LOCKUP] = launch_clutch_command(u, r, p)

@@ -247,6 +247,18 @@ class VehicleConfig(Params):
                     f"gearbox.kind = {kind!r} is launched by its [{launch}], not a "
                     f"{other.replace('_', ' ')}: remove [{other}]"
                 )
+            if kind != "automatic":
+                lockup = ("lockup_min_gear", "lockup_min_speed_km_h", "lockup_max_pedal")
+                defaults = ShiftScheduleParams.model_fields
+                changed = [
+                    f for f in lockup if getattr(self.shift_schedule, f) != defaults[f].default
+                ]
+                if changed:
+                    raise ValueError(
+                        f"shift_schedule.{changed[0]} is the converter lock-up's schedule; "
+                        f"gearbox.kind = {kind!r} has none (its launch clutch closes by itself): "
+                        "remove it"
+                    )
             n_lines = len(self.shift_schedule.upshift_light_km_h)
             if n_lines != self.gearbox.n_gears - 1:
                 raise ValueError(
