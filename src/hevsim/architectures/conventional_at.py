@@ -20,7 +20,6 @@ import numpy as np
 
 from ..components import maps
 from ..components.automatic_kernels import AUDIT_TERMS as AT_AUDIT
-from ..components.automatic_kernels import LOG_CHANNELS as AT_LOG
 from ..components.automatic_kernels import (
     KIND_AMT,
     P_GB_KIND,
@@ -40,6 +39,7 @@ from ..components.automatic_kernels import (
     tcu_step,
     vehicle_stop_with_turbine,
 )
+from ..components.automatic_kernels import LOG_CHANNELS as AT_LOG
 from ..components.automatic_kernels import STATES as AT_STATES
 from ..components.body import equivalent_mass_kg
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT

@@ -47,9 +47,9 @@ from ..components.body import BodyParams
 from ..components.cell_pack import CellPackParams
 from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
-from ..components.launch_clutch import LaunchClutchParams
 from ..components.isa import IsaParams
 from ..components.ivt import IvtParams
+from ..components.launch_clutch import LaunchClutchParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
