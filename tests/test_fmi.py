@@ -31,13 +31,25 @@ from hevsim.cosim.fmi import (
     FMUError,
     PlantStepper,
     export_plant_fmu,
+    plant_signals,
     vehicle_to_toml,
 )
 from hevsim.cosim.fmi_cli import fmu_app
-from hevsim.cosim.step import COMMAND_NAMES, ControllerError
+from hevsim.cosim.step import ControllerError
 from hevsim.errors import ConfigurationError
 
 CONFIG = hevsim.SimulationConfig(soc_correction="none", on_trace_miss="ignore")
+
+#: the commands of the IVT vehicles, as the paper's SCU gives them (§4.2)
+IVT_COMMANDS = (
+    "engine_torque_n_m",
+    "ratio",
+    "brake_torque_n_m",
+    "isa_torque_n_m",
+    "clutch",
+    "fuel_on",
+    "engine_on",
+)
 
 # The rule both the Python controller and the controller FMU run (Recorder of test_cosim.py,
 # with the ISA charging a little): engine speed held near 150 rad/s through the ratio.
@@ -121,10 +133,13 @@ class PlantSession:
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
-        self.sensor_vrs = [self.vr[FMI_SENSOR_NAMES[n]] for n in SENSOR_NAMES]
+        # the sensors this plant's architecture offers, in the order of Sensors
+        self.sensor_names = [n for n in SENSOR_NAMES if FMI_SENSOR_NAMES[n] in self.vr]
+        self.sensor_vrs = [self.vr[FMI_SENSOR_NAMES[n]] for n in self.sensor_names]
 
     def sensors(self) -> Sensors:
-        return Sensors(**dict(zip(SENSOR_NAMES, self.fmu.getReal(self.sensor_vrs), strict=True)))
+        values = self.fmu.getReal(self.sensor_vrs)
+        return Sensors(**dict(zip(self.sensor_names, values, strict=True)))
 
     def set(self, commands: dict) -> None:
         self.fmu.setReal([self.vr[k] for k in commands], [float(v) for v in commands.values()])
@@ -137,7 +152,9 @@ class PlantSession:
         self.fmu.freeInstance()
 
 
-def test_plant_fmu_model_description(plant_fmu):
+def test_plant_fmu_model_description(plant_fmu, hev):
+    commands, sensors = plant_signals(hev)
+    assert commands == IVT_COMMANDS and len(sensors) == 17
     md = read_model_description(str(plant_fmu), validate=True)
     assert md.fmiVersion == "2.0" and md.coSimulation.modelIdentifier == "HevsimPlant"
     assert float(md.defaultExperiment.stepSize) == pytest.approx(0.008)
@@ -145,8 +162,8 @@ def test_plant_fmu_model_description(plant_fmu):
     by_name = {v.name: v for v in md.modelVariables}
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
-    assert inputs == list(COMMAND_NAMES)
-    assert outputs[: len(SENSOR_NAMES)] == [FMI_SENSOR_NAMES[n] for n in SENSOR_NAMES]
+    assert inputs == list(commands)
+    assert outputs[: len(sensors)] == [FMI_SENSOR_NAMES[n] for n in sensors]
     assert {"fuel_mass_kg", "distance_m", "reference_speed_m_s"} <= set(outputs)
     assert "ratio_measured" in outputs and "isa_torque_measured_n_m" in outputs
     assert by_name["engine_torque_n_m"].unit == "N.m"

@@ -35,6 +35,63 @@ class Packing:
 
 
 @dataclass(frozen=True)
+class ControlInterface:
+    """What a user's supervisory controller commands and reads on an architecture (the step
+    interface of :mod:`hevsim.sim.controller` and the plant FMU; ``docs/cosim.md``).
+
+    Attributes
+    ----------
+    commands : tuple of (str, int)
+        each command it accepts (a field of :class:`hevsim.cosim.Commands`) and the request
+        slot (``layout.R_*``) it is held in, in order
+    required : tuple of str
+        commands a controller must give at every tick
+    sensors : tuple of str
+        sensors (fields of :class:`hevsim.cosim.Sensors`) it offers beside the common ones of
+        :data:`COMMON_SENSORS`; every other sensor reads NaN
+    defaults : tuple of (str, float)
+        the value of each optional command a controller leaves out
+    limits : callable
+        ``(p) -> {command: (lo, hi)}``: the range of each numeric command (from the packed
+        parameters)
+    read : callable
+        ``(stepped run) -> {sensor: value}``: its own sensors' values at a tick
+    bus : callable, optional
+        ``(r, x, p, tab) -> None``: fills what its local controllers read beside the commands
+        (a TCU's speeds and torque estimate), after a controller from outside has spoken
+    integers : tuple of str
+        numeric commands that must be whole numbers (a gear)
+    """
+
+    commands: tuple[tuple[str, int], ...]
+    required: tuple[str, ...]
+    sensors: tuple[str, ...]
+    defaults: tuple[tuple[str, float], ...]
+    limits: Callable[[np.ndarray], dict[str, tuple[float, float]]]
+    read: Callable[[Any], dict[str, float]]
+    bus: Callable | None = None
+    integers: tuple[str, ...] = ()
+
+    @property
+    def command_names(self) -> tuple[str, ...]:
+        """The commands it accepts, in order."""
+        return tuple(name for name, _ in self.commands)
+
+
+#: sensors every architecture offers (the driver's pedals, the road, the demand)
+COMMON_SENSORS = (
+    "time_s",
+    "accelerator_pedal",
+    "brake_pedal",
+    "vehicle_speed_m_s",
+    "grade_rad",
+    "max_wheel_torque_n_m",
+    "wheel_torque_demand_n_m",
+    "brake_torque_demand_n_m",
+)
+
+
+@dataclass(frozen=True)
 class Architecture:
     """A powertrain architecture.
 
@@ -66,6 +123,9 @@ class Architecture:
         key paths of common tables it does not read (refused unless left at the default)
     fast_fidelity_refused : str
         why the fast fidelity (one fixed 4 ms step) cannot run it; empty when it can
+    control : ControlInterface, optional
+        the commands and sensors a user's controller gets; None: only its built-in
+        controllers run it
     """
 
     name: str
@@ -82,6 +142,7 @@ class Architecture:
     optional_tables: tuple[str, ...] = ()
     unused_fields: tuple[str, ...] = ()
     fast_fidelity_refused: str = ""
+    control: ControlInterface | None = None
 
     def pack(self, vehicle) -> Packing:
         """The vehicle's components packed in order (the run's settings come on top)."""

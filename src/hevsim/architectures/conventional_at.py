@@ -69,9 +69,11 @@ from ..core import layout as L
 from ..core.interp import lookup2, sat_unit
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
-from .base import Architecture, set_tolerances
+from .base import Architecture, ControlInterface, set_tolerances
 from .fuel import fuel_summary
 from .ivt_driveline import (
+    ENGINE_TORQUE_RANGE_N_M,
+    engine_full_load_n_m,
     engine_on_shaft,
     pack_brakes_fuel_cut_idle,
     pack_driver_of,
@@ -253,6 +255,74 @@ def interval_events(x, u, p, tab, aux, work, status):
     clamp_shaft_at_rest(x, p)
 
 
+@kernel
+def tcu_bus(r, x, p, tab):
+    """What the TCU reads over the bus beside a user's commands (the built-in SCU writes the
+    same in its step): the torque into the gearbox, the output, engine and input speeds."""
+    w = x[L.X_INPUT_SPEED]
+    w_t = x[L.X_TURBINE_SPEED]
+    t_p, t_tc = converter_torques(p, tab, w, w_t)
+    c_lu = x[L.X_CLUTCH]
+    t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w - w_t) * p[P_LOCKUP_INV_SLIP])
+    r[L.R_TURBINE_TORQUE] = t_tc + t_lu
+    if p[P_GB_KIND] > 0.5:
+        w_acc = w if w > p[L.P_SPEED_REG_ENGINE] else p[L.P_SPEED_REG_ENGINE]
+        r[L.R_TURBINE_TORQUE] = r[L.R_ENGINE_TORQUE] - p[L.P_ACCESSORY_MECH_POWER] / w_acc
+    r[L.R_OUTPUT_SPEED] = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * x[L.X_VEHICLE_SPEED]
+    r[L.R_ENGINE_SPEED] = w
+    r[L.R_INPUT_SPEED] = w_t
+    r[L.R_ENGINE_ON] = 1.0  # no idle stop: the ECU keeps the engine running
+
+
+def _sensors(stepped) -> dict[str, float]:
+    """The stepped gearbox's sensors at a tick: engine, gear, shift, input shaft, clutch."""
+    x, u = stepped.x, stepped.arrays.u
+    w = float(x[L.X_INPUT_SPEED])
+    return {
+        "engine_speed_rad_s": w,
+        "engine_full_load_n_m": engine_full_load_n_m(stepped.run.engine_map, w),
+        "gear": float(u[L.U_GEAR]),
+        "shifting": 1.0 if u[L.U_SHIFT_PHASE] > 0.5 else 0.0,
+        "turbine_speed_rad_s": float(x[L.X_TURBINE_SPEED]),
+        "lockup_engagement": float(min(x[L.X_CLUTCH], u[L.U_LOCKUP])),
+    }
+
+
+def _limits(p) -> dict[str, tuple[float, float]]:
+    return {
+        "engine_torque_n_m": ENGINE_TORQUE_RANGE_N_M,
+        "gear": (1.0, float(p[P_N_GEARS])),
+        "lockup": (0.0, 1.0),
+        "brake_torque_n_m": (0.0, float(p[L.P_BRAKE_MAX_TORQUE])),
+    }
+
+
+#: a user's controller commands the engine torque, the gear, the lock-up and the brakes
+CONTROL = ControlInterface(
+    commands=(
+        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
+        ("gear", L.R_GEAR),
+        ("lockup", L.R_LOCKUP),
+        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
+        ("fuel_on", L.R_FUEL_ON),
+    ),
+    required=("engine_torque_n_m", "gear", "brake_torque_n_m"),
+    sensors=(
+        "engine_speed_rad_s",
+        "engine_full_load_n_m",
+        "gear",
+        "shifting",
+        "turbine_speed_rad_s",
+        "lockup_engagement",
+    ),
+    defaults=(("lockup", 0.0), ("fuel_on", 1.0)),
+    limits=_limits,
+    read=_sensors,
+    bus=tcu_bus,
+    integers=("gear",),
+)
+
+
 def _bindings(vehicle):
     return "conventional_at", {
         "driver_step": driver_step,
@@ -421,4 +491,5 @@ ARCHITECTURE = Architecture(
     ),
     fast_fidelity_refused="the lock-up clutch's slip loop (time constant about 1.5 ms) is "
     "unstable under a fixed 4 ms step (measured: fuel 14 % off, audit 2.5 % open on HWFET)",
+    control=CONTROL,
 )

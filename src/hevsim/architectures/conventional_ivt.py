@@ -32,6 +32,7 @@ from .fuel import fuel_summary
 from .ivt_driveline import (
     IVT_CHANNELS,
     IVT_COMPONENTS,
+    IVT_CONTROL,
     engine_on_shaft,
     ivt_initial_state,
     ivt_interval_events,
@@ -189,4 +190,5 @@ ARCHITECTURE = Architecture(
     channels=IVT_CHANNELS,
     has_engine=True,
     has_battery=False,
+    control=IVT_CONTROL,
 )

@@ -5,7 +5,10 @@ hybrid the ISA) joined to the vehicle by the IVT, its clutch and the final drive
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
+
+import numpy as np
 
 from ..components import maps
 from ..components.body import equivalent_mass_kg
@@ -43,7 +46,7 @@ from ..core import layout as L
 from ..core.assemble import template
 from ..core.jit import inline_kernel
 from ..units import RAD_S_PER_RPM
-from .base import set_tolerances
+from .base import ControlInterface, set_tolerances
 
 
 @inline_kernel
@@ -203,3 +206,92 @@ def ivt_initial_state(vehicle, v0_m_s, packing) -> None:
         x0[L.X_RATIO] = min(vehicle.ivt.ratio_max, k * v0_m_s / (1500.0 * RAD_S_PER_RPM))
         x0[L.X_INPUT_SPEED] = k * v0_m_s / x0[L.X_RATIO]
     set_tolerances(packing, ENGINE_STATES, IVT_STATES, BODY_STATES)
+
+
+# --------------------------------------------------------------------------------------------
+# What a user's supervisory controller commands and reads on the paper's IVT vehicles
+
+
+def ivt_sensors(stepped) -> dict[str, float]:
+    """The IVT vehicles' own sensors at a tick: engine, IVT, clutch, and the ISA and battery
+    where there are (SOC and voltage NaN, ISA torques zero without)."""
+    from ..components.battery_kernels import battery_power_limits
+    from ..components.isa_kernels import isa_limits
+
+    run, x, p = stepped.run, stepped.x, stepped.run.p
+    w = float(x[L.X_INPUT_SPEED])
+    engine = run.engine_map
+    battery = run.battery_tables
+    if battery is not None:
+        soc = float(x[L.X_SOC])
+        voltage = float(np.interp(soc, battery.soc_grid, battery.ocv_v)) - float(
+            x[L.X_POLARISATION]
+        )
+        p_dis, p_chg = battery_power_limits(p, run.tab, soc)
+        t_min, t_max = isa_limits(p, run.tab, max(w, 0.0), p_dis, p_chg)
+        t_isa = float(x[L.X_ISA_TORQUE])
+    else:
+        soc = voltage = math.nan
+        t_min = t_max = t_isa = 0.0
+    return {
+        "engine_speed_rad_s": w,
+        "ratio": float(x[L.X_RATIO]),
+        "clutch_engagement": float(x[L.X_CLUTCH]),
+        "engine_full_load_n_m": engine_full_load_n_m(engine, w),
+        "soc": soc,
+        "battery_voltage_v": voltage,
+        "isa_torque_n_m": t_isa,
+        "isa_torque_min_n_m": float(t_min),
+        "isa_torque_max_n_m": float(t_max),
+    }
+
+
+def engine_full_load_n_m(engine_map, w_rad_s: float) -> float:
+    """The engine's full-load torque at ``w_rad_s`` [N m] (zero speed below zero)."""
+    return float(
+        np.interp(max(w_rad_s, 0.0), engine_map.speed_grid_rad_s, engine_map.full_load_torque_n_m)
+    )
+
+
+def ivt_limits(p) -> dict[str, tuple[float, float]]:
+    """The range of each numeric command of the IVT vehicles."""
+    isa = float(p[L.P_ISA_MAX_TORQUE])
+    return {
+        "engine_torque_n_m": ENGINE_TORQUE_RANGE_N_M,
+        "ratio": (float(p[L.P_RATIO_MIN]), float(p[L.P_RATIO_MAX])),
+        "brake_torque_n_m": (0.0, float(p[L.P_BRAKE_MAX_TORQUE])),
+        "isa_torque_n_m": (-isa, isa),
+        "clutch": (0.0, 1.0),
+    }
+
+
+#: the engine torque a controller may ask for [N m] (the ECU saturates it to the map)
+ENGINE_TORQUE_RANGE_N_M = (-1000.0, 2000.0)
+
+#: the commands and sensors of conventional_ivt and p1_ivt (the paper's SCU, §4.2)
+IVT_CONTROL = ControlInterface(
+    commands=(
+        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
+        ("ratio", L.R_RATIO),
+        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
+        ("isa_torque_n_m", L.R_ISA_TORQUE),
+        ("clutch", L.R_CLUTCH),
+        ("fuel_on", L.R_FUEL_ON),
+        ("engine_on", L.R_ENGINE_ON),
+    ),
+    required=("engine_torque_n_m", "ratio", "brake_torque_n_m"),
+    sensors=(
+        "engine_speed_rad_s",
+        "ratio",
+        "clutch_engagement",
+        "engine_full_load_n_m",
+        "soc",
+        "battery_voltage_v",
+        "isa_torque_n_m",
+        "isa_torque_min_n_m",
+        "isa_torque_max_n_m",
+    ),
+    defaults=(("isa_torque_n_m", 0.0), ("clutch", 1.0), ("fuel_on", 1.0), ("engine_on", 1.0)),
+    limits=ivt_limits,
+    read=ivt_sensors,
+)

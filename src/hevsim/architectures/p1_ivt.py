@@ -58,6 +58,7 @@ from .fuel import battery_summary, fuel_summary
 from .ivt_driveline import (
     IVT_CHANNELS,
     IVT_COMPONENTS,
+    IVT_CONTROL,
     engine_on_shaft,
     ivt_initial_state,
     ivt_interval_events,
@@ -421,4 +422,5 @@ ARCHITECTURE = Architecture(
     channels=IVT_CHANNELS + ISA_LOG + BATTERY_LOG,
     has_engine=True,
     has_battery=True,
+    control=IVT_CONTROL,
 )

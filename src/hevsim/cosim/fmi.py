@@ -50,16 +50,43 @@ from ..cycles import DriveCycle, load_cycle
 from ..errors import ConfigurationError, SimulationError, require
 from ..sim import controller as _step
 from ..sim.config import SimulationConfig
-from ..sim.controller import COMMAND_NAMES, REQUIRED_COMMANDS, ControllerError, Sensors
+from ..sim.controller import (
+    BOOL_COMMANDS,
+    COMMAND_NAMES,
+    REQUIRED_COMMANDS,
+    ControllerError,
+    Sensors,
+)
 from ..vehicles import VehicleConfig, load_vehicle
 
 SENSOR_NAMES = tuple(f.name for f in fields(Sensors))
 
-#: FMI variable name of each sensor (a sensor named like a command gets ``_measured``)
+
+def _measured(name: str) -> str:
+    """FMI name of a sensor named like a command: ``_measured`` before its unit suffix."""
+    for suffix in ("_n_m",):
+        if name.endswith(suffix):
+            return name[: -len(suffix)] + "_measured" + suffix
+    return name + "_measured"
+
+
+#: FMI variable name of each sensor (a sensor named like a command gets ``_measured``:
+#: ``ratio_measured``, ``isa_torque_measured_n_m``, ``gear_measured``)
 FMI_SENSOR_NAMES: dict[str, str] = {
-    name: name for name in SENSOR_NAMES if name not in COMMAND_NAMES
-} | {"ratio": "ratio_measured", "isa_torque_n_m": "isa_torque_measured_n_m"}
-FMI_SENSOR_NAMES = {name: FMI_SENSOR_NAMES[name] for name in SENSOR_NAMES}  # field order
+    name: _measured(name) if name in COMMAND_NAMES else name for name in SENSOR_NAMES
+}
+
+
+def plant_signals(vehicle: VehicleConfig) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(commands, sensors) of the plant FMU of ``vehicle``: its architecture's commands, the
+    common sensors and its own, in the order of :class:`~hevsim.cosim.Commands` and
+    :class:`~hevsim.cosim.Sensors`."""
+    from ..architectures.base import COMMON_SENSORS
+
+    control = vehicle.architecture.control
+    offered = set(COMMON_SENSORS) | set(control.sensors)
+    return control.command_names, tuple(n for n in SENSOR_NAMES if n in offered)
+
 
 #: plant outputs beyond the sensors, for the master's bookkeeping: (unit, description)
 PLANT_EXTRA_OUTPUTS: dict[str, tuple[str, str]] = {
@@ -84,6 +111,17 @@ _UNITS: dict[str, tuple[str, dict[str, int]]] = {
     "kg": ("kg", {"kg": 1}),
     "m": ("m", {"m": 1}),
 }
+
+
+def _required_sets() -> dict[str, tuple[str, ...]]:
+    """The required commands of each architecture that a controller of one's own can drive."""
+    from ..architectures import ARCHITECTURES
+
+    return {
+        name: arch.control.required
+        for name, arch in ARCHITECTURES.items()
+        if arch.control is not None
+    }
 
 
 class FMUError(ControllerError):
@@ -333,7 +371,8 @@ class PlantStepper:
 
     def outputs(self) -> dict[str, float]:
         """The FMU's output values: the sensors under their FMI names, and the extras."""
-        out = {FMI_SENSOR_NAMES[n]: float(getattr(self.sensors, n)) for n in SENSOR_NAMES}
+        sensors = plant_signals(self.vehicle)[1]
+        out = {FMI_SENSOR_NAMES[n]: float(getattr(self.sensors, n)) for n in sensors}
         out.update(self.stepped.outputs())
         return out
 
@@ -471,11 +510,11 @@ def export_plant_fmu(
 
     config = config or SimulationConfig(soc_correction="none", on_trace_miss="ignore")
     text, vehicle_cfg = _vehicle_text(vehicle)
-    if not vehicle_cfg.architecture.has_engine:
+    if vehicle_cfg.architecture.control is None:
         raise ConfigurationError(
-            f"the plant FMU exposes engine, IVT and ISA commands; vehicle {vehicle_cfg.name!r} "
-            f"(architecture {vehicle_cfg.architecture_name!r}) has no engine: export a vehicle "
-            "with an engine, or run this one with its built-in controllers"
+            f"vehicle {vehicle_cfg.name!r}: architecture {vehicle_cfg.architecture_name!r} "
+            "declares no commands for a controller of one's own (Architecture.control); run it "
+            "with its built-in controllers"
         )
     builtin_cycle = isinstance(cycle, str) and canonical_name(cycle) is not None
     cycle_obj = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
@@ -488,8 +527,14 @@ def export_plant_fmu(
             f"{dt:g} s"
         )
     n_steps = round(cycle_obj.duration_s / dt)
+    commands, sensors = plant_signals(vehicle_cfg)
+    control = vehicle_cfg.architecture.control
     meta = {
         "vehicle_name": vehicle_cfg.name,
+        "architecture": vehicle_cfg.architecture_name,
+        "commands": list(commands),
+        "command_defaults": dict(control.defaults),
+        "sensors": list(sensors),
         "vehicle_file": "vehicle.toml",
         "cycle_name": canonical_name(cycle) if builtin_cycle else cycle_obj.name,
         "cycle_file": None if builtin_cycle else "cycle.csv",
@@ -630,15 +675,13 @@ class FMUController:
         for command in COMMAND_NAMES:
             v = by_name.get(command)
             if v is None or v.causality != "output":
-                if command in REQUIRED_COMMANDS:
-                    raise FMUError(
-                        f"controller FMU {label!r} has no output {command!r}; a controller "
-                        f"FMU must output {', '.join(REQUIRED_COMMANDS)} "
-                        f"(units: {', '.join(COMMAND_SIGNALS[c][0] for c in REQUIRED_COMMANDS)})"
-                    )
                 continue
             allowed = (
-                ("Boolean", "Integer", "Real") if command in ("fuel_on", "engine_on") else ("Real",)
+                ("Boolean", "Integer", "Real")
+                if command in BOOL_COMMANDS
+                else ("Integer", "Real")
+                if command == "gear"
+                else ("Real",)
             )
             if v.type not in allowed:
                 raise FMUError(
@@ -646,7 +689,19 @@ class FMUController:
                     f"{' or '.join(allowed)}, it is {v.type}"
                 )
             outputs[command] = v
+        if not any(set(req) <= set(outputs) for req in _required_sets()):
+            missing = [c for c in REQUIRED_COMMANDS if c not in outputs]
+            others = "; ".join(
+                f"{arch}: {', '.join(req)}" for arch, req in _required_sets().items()
+            )
+            raise FMUError(
+                f"controller FMU {label!r} has no output {missing[0]!r}; a controller "
+                f"FMU must output {', '.join(REQUIRED_COMMANDS)} "
+                f"(units: {', '.join(COMMAND_SIGNALS[c][0] for c in REQUIRED_COMMANDS)}), or "
+                f"the required commands of another architecture ({others})"
+            )
         self.outputs = tuple(outputs)
+        self._accepted = set(self.outputs)
         self._real_out = [(c, v.valueReference) for c, v in outputs.items() if v.type == "Real"]
         self._int_out = [(c, v.valueReference) for c, v in outputs.items() if v.type == "Integer"]
         self._bool_out = [(c, v.valueReference) for c, v in outputs.items() if v.type == "Boolean"]
@@ -681,9 +736,23 @@ class FMUController:
             ) from None
 
     def reset(self, vehicle: Any, cycle: Any) -> None:
-        """Instantiate and initialise the FMU (a fresh instance for every run)."""
+        """Instantiate and initialise the FMU (a fresh instance for every run); its outputs
+        that ``vehicle``'s architecture takes are its commands."""
         import fmpy.fmi2 as fmi2
         from fmpy import extract
+
+        control = vehicle.architecture.control if hasattr(vehicle, "architecture") else None
+        if control is not None:
+            missing = [c for c in control.required if c not in self.outputs]
+            if missing:
+                raise FMUError(
+                    f"controller FMU {self.path.name!r} has no output {missing[0]!r}; "
+                    f"architecture {vehicle.architecture_name!r} requires "
+                    f"{', '.join(control.required)}"
+                )
+            self._accepted = set(control.command_names)
+        else:
+            self._accepted = set(self.outputs)
 
         self.close()
         if self._unzipped is None:
@@ -736,10 +805,10 @@ class FMUController:
         if self._bool_out:
             values = fmu.getBoolean([vr for _, vr in self._bool_out])
             out.update(zip((c for c, _ in self._bool_out), values, strict=True))
-        for key in ("fuel_on", "engine_on"):
+        for key in BOOL_COMMANDS:
             if key in out:
                 out[key] = bool(float(out[key]) > 0.5)
-        return out
+        return {k: v for k, v in out.items() if k in self._accepted}
 
     def close(self) -> None:
         """Terminate and free the FMU instance (the unzipped files stay until ``self`` goes)."""

@@ -51,17 +51,18 @@ class HevsimPlant(Fmi2Slave):
             start_time=0.0, stop_time=meta["stop_time_s"], step_size=meta["period_s"]
         )
         self._plant = None
+        # the architecture's commands, at their defaults (a required one starts at zero)
+        defaults = meta["command_defaults"]
         self._inputs = {
-            "engine_torque_n_m": 0.0,
-            "ratio": 0.0,
-            "brake_torque_n_m": 0.0,
-            "isa_torque_n_m": 0.0,
-            "clutch": 1.0,
-            "fuel_on": True,
-            "engine_on": True,
+            name: (
+                bool(defaults.get(name, 1.0))
+                if name in _fmi.BOOL_COMMANDS
+                else float(defaults.get(name, 0.0))
+            )
+            for name in meta["commands"]
         }
         units = _fmi.plant_units()
-        for name in _fmi.COMMAND_NAMES:
+        for name in meta["commands"]:
             unit, meaning = _fmi.COMMAND_SIGNALS[name]
             kind = Boolean if isinstance(self._inputs[name], bool) else Real
             self.register_variable(
@@ -78,7 +79,7 @@ class HevsimPlant(Fmi2Slave):
                 nested=False,
             )
         self._outputs = dict.fromkeys(units, 0.0)
-        for name in _fmi.SENSOR_NAMES:
+        for name in meta["sensors"]:
             unit, meaning = _fmi.SENSOR_SIGNALS[name]
             self._output(_fmi.FMI_SENSOR_NAMES[name], f"[{unit}] {meaning}")
         for name, (unit, meaning) in _fmi.PLANT_EXTRA_OUTPUTS.items():

@@ -7,6 +7,13 @@ A supervisory controller is any object with
 * ``reset(vehicle, cycle)`` — called once before the run;
 * ``step(sensors: Sensors) -> Commands`` — called at every tick of its period.
 
+Which commands it gives and which sensors it reads depend on the vehicle's architecture
+(:class:`hevsim.architectures.base.ControlInterface`, ``Architecture.control``): the IVT
+vehicles take an engine torque, an IVT ratio, a brake torque and the ISA's; ``conventional_at``
+an engine torque, a gear, the converter lock-up and a brake torque; ``bev`` a motor torque and
+a brake torque. A sensor the architecture does not offer reads NaN; a command it does not take
+is refused.
+
 It keeps its own state. ``hevsim.simulate(vehicle, cycle, controller=...)`` advances the
 compiled plant and the compiled local controllers (driver, ECU, MCU, BCU at 1 kHz, TCU at
 8 ms) one controller period at a time and calls Python only at the ticks; the commands are held
@@ -36,6 +43,14 @@ battery_voltage_v         V         terminal voltage (NaN without a battery)
 isa_torque_n_m            N m       ISA torque now (0 without an ISA)
 isa_torque_min_n_m        N m       most generating torque the ISA and battery allow now
 isa_torque_max_n_m        N m       most motoring torque the ISA and battery allow now
+gear                      -         engaged gear of a stepped gearbox (the old one while shifting)
+shifting                  -         1 while the gearbox runs a shift, 0 in gear
+turbine_speed_rad_s       rad/s     gearbox input speed (converter turbine, or the clutch's)
+lockup_engagement         -         lock-up clutch engagement 0..1 (DCT, AMT: launch clutch)
+motor_speed_rad_s         rad/s     traction motor speed (bev)
+motor_torque_n_m          N m       traction motor torque now (bev)
+motor_torque_min_n_m      N m       most generating torque the motor and battery allow now
+motor_torque_max_n_m      N m       most motoring torque the motor and battery allow now
 ========================  ========  ===========================================================
 
 ========================  ========  ===========================================================
@@ -48,6 +63,10 @@ isa_torque_n_m            N m       ISA torque request, within +-its maximum tor
 clutch                    -         clutch engagement request 0..1 (1 default)
 fuel_on                   bool      False cuts fuel (True default)
 engine_on                 bool      False lets the engine stop (True default)
+gear                      -         gear wanted, a whole number 1..n (TCU: one shift at a time)
+lockup                    -         converter lock-up wanted 0..1 (0 default; a DCT's or AMT's
+                                    launch clutch is the TCU's own)
+motor_torque_n_m          N m       traction motor torque request, within +-its maximum torque
 ========================  ========  ===========================================================
 """
 
@@ -66,44 +85,65 @@ class ControllerError(SimulationError):
     """A user's controller raised, or returned a missing, non-finite or out-of-range command."""
 
 
+_NAN = math.nan
+
+
 @dataclass(frozen=True)
 class Sensors:
-    """What a supervisory controller reads at a tick (see the module docstring for units)."""
+    """What a supervisory controller reads at a tick (see the module docstring for units);
+    a sensor the vehicle's architecture does not offer is NaN."""
 
     time_s: float
     accelerator_pedal: float
     brake_pedal: float
     vehicle_speed_m_s: float
-    engine_speed_rad_s: float
-    ratio: float
-    clutch_engagement: float
-    grade_rad: float
-    max_wheel_torque_n_m: float
-    wheel_torque_demand_n_m: float
-    brake_torque_demand_n_m: float
-    engine_full_load_n_m: float
-    soc: float
-    battery_voltage_v: float
-    isa_torque_n_m: float
-    isa_torque_min_n_m: float
-    isa_torque_max_n_m: float
+    engine_speed_rad_s: float = _NAN
+    ratio: float = _NAN
+    clutch_engagement: float = _NAN
+    grade_rad: float = 0.0
+    max_wheel_torque_n_m: float = _NAN
+    wheel_torque_demand_n_m: float = _NAN
+    brake_torque_demand_n_m: float = _NAN
+    engine_full_load_n_m: float = _NAN
+    soc: float = _NAN
+    battery_voltage_v: float = _NAN
+    isa_torque_n_m: float = _NAN
+    isa_torque_min_n_m: float = _NAN
+    isa_torque_max_n_m: float = _NAN
+    gear: float = _NAN
+    shifting: float = _NAN
+    turbine_speed_rad_s: float = _NAN
+    lockup_engagement: float = _NAN
+    motor_speed_rad_s: float = _NAN
+    motor_torque_n_m: float = _NAN
+    motor_torque_min_n_m: float = _NAN
+    motor_torque_max_n_m: float = _NAN
 
 
 @dataclass(frozen=True)
 class Commands:
-    """What a supervisory controller asks for until its next tick."""
+    """What a supervisory controller asks for until its next tick. Give the commands of the
+    vehicle's architecture (a field left at None is not given: a required one is refused, an
+    optional one takes its default)."""
 
-    engine_torque_n_m: float
-    ratio: float
-    brake_torque_n_m: float
-    isa_torque_n_m: float = 0.0
-    clutch: float = 1.0
-    fuel_on: bool = True
-    engine_on: bool = True
+    engine_torque_n_m: float | None = None
+    ratio: float | None = None
+    brake_torque_n_m: float | None = None
+    isa_torque_n_m: float | None = None
+    clutch: float | None = None
+    fuel_on: bool | None = None
+    engine_on: bool | None = None
+    gear: float | None = None
+    lockup: float | None = None
+    motor_torque_n_m: float | None = None
 
 
 COMMAND_NAMES = tuple(f.name for f in fields(Commands))
+#: the commands the paper's IVT vehicles require (each architecture names its own:
+#: ``Architecture.control.required``)
 REQUIRED_COMMANDS = ("engine_torque_n_m", "ratio", "brake_torque_n_m")
+#: commands that are switches (True/False)
+BOOL_COMMANDS = ("fuel_on", "engine_on")
 
 
 @runtime_checkable
@@ -140,20 +180,15 @@ class BuiltinSupervisor:
         """Give the controller the run's arrays (called by the runner)."""
         self._run = run
 
-    def step(self, sensors: Sensors) -> Commands:
+    def step(self, sensors: Sensors) -> dict[str, float]:
         run = self._run
         if run is None:
             raise RuntimeError("BuiltinSupervisor.step called outside a run")
-        r = run.builtin_requests(self.period_s)
-        return Commands(
-            engine_torque_n_m=r["engine_torque_n_m"],
-            ratio=r["ratio"],
-            brake_torque_n_m=r["brake_torque_n_m"],
-            isa_torque_n_m=r["isa_torque_n_m"],
-            clutch=r["clutch"],
-            fuel_on=r["fuel_on"] > 0.5,
-            engine_on=r["engine_on"] > 0.5,
-        )
+        out: dict[str, Any] = run.builtin_requests(self.period_s)
+        for key in BOOL_COMMANDS:
+            if key in out:
+                out[key] = out[key] > 0.5
+        return out
 
 
 def read_sensors(run: SteppedRun) -> Sensors:
@@ -166,8 +201,10 @@ def write_commands(
 ) -> None:
     """Check a controller's output and hold it as the run's requests, or raise naming the
     controller, the signal and the time."""
+    control = run.control
+    accepted = control.command_names
     if isinstance(out, Commands):
-        values = {n: getattr(out, n) for n in COMMAND_NAMES}
+        given = {n: getattr(out, n) for n in COMMAND_NAMES if getattr(out, n) is not None}
     elif isinstance(out, Mapping):
         unknown = sorted(set(out) - set(COMMAND_NAMES))
         if unknown:
@@ -175,18 +212,26 @@ def write_commands(
                 f"controller {name!r} at t = {t_s:.3f} s: unknown command(s) {unknown}; "
                 f"known: {', '.join(COMMAND_NAMES)}"
             )
-        missing = [n for n in REQUIRED_COMMANDS if n not in out]
-        if missing:
-            raise ControllerError(
-                f"controller {name!r} at t = {t_s:.3f} s: missing command {missing[0]!r}"
-            )
-        defaults = Commands(0.0, 0.0, 0.0)
-        values = {n: out.get(n, getattr(defaults, n)) for n in COMMAND_NAMES}
+        given = dict(out)
     else:
         raise ControllerError(
             f"controller {name!r} at t = {t_s:.3f} s: step() returned {type(out).__name__}, "
             "expected hevsim.cosim.Commands or a mapping of command names"
         )
+    arch = run.run.architecture.name
+    foreign = [n for n in given if n not in accepted]
+    if foreign:
+        raise ControllerError(
+            f"controller {name!r} at t = {t_s:.3f} s: architecture {arch!r} takes no "
+            f"command {foreign[0]!r}; its commands: {', '.join(accepted)}"
+        )
+    missing = [n for n in control.required if n not in given]
+    if missing:
+        raise ControllerError(
+            f"controller {name!r} at t = {t_s:.3f} s: missing command {missing[0]!r} "
+            f"(architecture {arch!r} requires {', '.join(control.required)})"
+        )
+    values = dict(control.defaults) | given
     numeric: dict[str, float] = {}
     for key, (lo, hi) in run.request_limits().items():
         value = values[key]
@@ -205,8 +250,15 @@ def write_commands(
                 f"range [{lo:g}, {hi:g}]"
             )
         numeric[key] = value
-    numeric["fuel_on"] = 1.0 if bool(values["fuel_on"]) else 0.0
-    numeric["engine_on"] = 1.0 if bool(values["engine_on"]) else 0.0
+    for key in BOOL_COMMANDS:
+        if key in values:
+            numeric[key] = 1.0 if bool(values[key]) else 0.0
+    for key in control.integers:
+        if numeric[key] != round(numeric[key]):
+            raise ControllerError(
+                f"controller {name!r} at t = {t_s:.3f} s: {key} = {numeric[key]:g} is not a "
+                "whole number"
+            )
     wheel_power_w = None
     if external:
         wheel_power_w = (

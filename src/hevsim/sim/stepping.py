@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..core import layout as L
+from ..core.interp import lookup1
 from ..core.loop import (
     LS_ACC,
     LS_BRK,
@@ -26,17 +27,6 @@ from ..core.loop import (
 )
 from ..errors import SimulationError
 from .pack import PackedRun, RunArrays
-
-#: the supervisory requests a controller from outside may hold, in ``layout.R_*`` order
-REQUEST_SLOTS = {
-    "engine_torque_n_m": L.R_ENGINE_TORQUE,
-    "ratio": L.R_RATIO,
-    "brake_torque_n_m": L.R_BRAKE_TORQUE,
-    "isa_torque_n_m": L.R_ISA_TORQUE,
-    "clutch": L.R_CLUTCH,
-    "fuel_on": L.R_FUEL_ON,
-    "engine_on": L.R_ENGINE_ON,
-}
 
 
 class SteppedRun:
@@ -128,86 +118,66 @@ class SteppedRun:
             )
         return self.step_index
 
+    @property
+    def control(self):
+        """The architecture's :class:`~hevsim.architectures.base.ControlInterface`."""
+        return self.run.architecture.control
+
     def sensor_values(self) -> dict[str, float]:
         """What a supervisory controller reads now (SI units, names of
-        :class:`hevsim.cosim.Sensors`)."""
+        :class:`hevsim.cosim.Sensors`): the common sensors and the architecture's own."""
         run, x, p = self.run, self.x, self.run.p
         acc, brk = self.pedals
         v = float(x[L.X_VEHICLE_SPEED])
-        w = float(x[L.X_INPUT_SPEED])
         tables = run.tables
-        t_wheel_max = float(np.interp(v, tables.speed_grid_m_s, tables.max_wheel_torque_n_m))
-        engine = run.engine_map
-        battery = run.battery_tables
-        if battery is not None:
-            soc = float(x[L.X_SOC])
-            voltage = float(np.interp(soc, battery.soc_grid, battery.ocv_v)) - float(
-                x[L.X_POLARISATION]
-            )
-            from ..components.battery_kernels import battery_power_limits
-            from ..components.isa_kernels import isa_limits
-
-            p_dis, p_chg = battery_power_limits(p, run.tab, soc)
-            t_min, t_max = isa_limits(p, run.tab, max(w, 0.0), p_dis, p_chg)
-            t_isa = float(x[L.X_ISA_TORQUE])
+        if tables is not None:
+            t_wheel_max = float(np.interp(v, tables.speed_grid_m_s, tables.max_wheel_torque_n_m))
         else:
-            soc = voltage = math.nan
-            t_min = t_max = t_isa = 0.0
-        return {
+            t_wheel_max = float(
+                lookup1(run.tab, p, L.T_MAX_WHEEL_TORQUE, p[L.P_V_GRID0], p[L.P_V_INV_DV], v)
+            )
+        values = {
             "time_s": self.time_s,
             "accelerator_pedal": acc,
             "brake_pedal": brk,
             "vehicle_speed_m_s": v,
-            "engine_speed_rad_s": w,
-            "ratio": float(x[L.X_RATIO]),
-            "clutch_engagement": float(x[L.X_CLUTCH]),
             "grade_rad": self.grade_rad,
             "max_wheel_torque_n_m": t_wheel_max,
             "wheel_torque_demand_n_m": acc * t_wheel_max,
             "brake_torque_demand_n_m": brk * float(p[L.P_BRAKE_MAX_TORQUE]),
-            "engine_full_load_n_m": float(
-                np.interp(max(w, 0.0), engine.speed_grid_rad_s, engine.full_load_torque_n_m)
-            ),
-            "soc": soc,
-            "battery_voltage_v": voltage,
-            "isa_torque_n_m": t_isa,
-            "isa_torque_min_n_m": float(t_min),
-            "isa_torque_max_n_m": float(t_max),
         }
+        values.update(self.control.read(self))
+        return values
 
     def request_limits(self) -> dict[str, tuple[float, float]]:
-        """The range each numeric request must lie in."""
-        p = self.run.p
-        isa = float(p[L.P_ISA_MAX_TORQUE]) if self.run.architecture.has_battery else 0.0
-        return {
-            "engine_torque_n_m": (-1000.0, 2000.0),
-            "ratio": (float(p[L.P_RATIO_MIN]), float(p[L.P_RATIO_MAX])),
-            "brake_torque_n_m": (0.0, float(p[L.P_BRAKE_MAX_TORQUE])),
-            "isa_torque_n_m": (-isa, isa),
-            "clutch": (0.0, 1.0),
-        }
+        """The range each numeric command of the architecture must lie in."""
+        return self.control.limits(self.run.p)
 
     def hold_requests(self, values: dict[str, float], wheel_power_w: float | None = None) -> None:
         """Hold checked requests until the next tick. A controller from outside gives the
         demanded ``wheel_power_w`` [W] for the log; the channels only the built-in strategy
-        fills (its mode and engine-speed target) are then marked as not set."""
+        fills (its mode and engine-speed target) are then marked as not set, and what the
+        local controllers read over the bus beside the commands is filled from the sensors."""
+        control = self.control
         r = self.arrays.r
-        for name, slot in REQUEST_SLOTS.items():
+        for name, slot in control.commands:
             r[slot] = float(values[name])
         if wheel_power_w is not None:
             r[L.R_WHEEL_POWER] = wheel_power_w
             r[L.R_MODE] = -1.0
             r[L.R_TARGET_SPEED] = math.nan
+            if control.bus is not None:
+                control.bus(r, self.x, self.run.p, self.run.tab)
 
     def builtin_requests(self, period_s: float) -> dict[str, float]:
         """The built-in compiled strategy's requests for this tick (its memory lives in the
-        run's arrays), as request values."""
+        run's arrays), as the architecture's command values."""
         run, a = self.run, self.arrays
         acc, brk = self.pedals
         run.kernels.supervisor_step(
             a.r, a.cs, self.x, acc, brk, run.p, run.tab, self.grade_rad, period_s, a.status
         )
-        return {name: float(a.r[slot]) for name, slot in REQUEST_SLOTS.items()}
+        return {name: float(a.r[slot]) for name, slot in self.control.commands}
 
     def outputs(self) -> dict[str, float]:
         """Totals a master may read beside the sensors."""
@@ -219,9 +189,9 @@ class SteppedRun:
 
 
 def check_steppable(run: PackedRun, who: str) -> None:
-    """Refuse an architecture whose commands the step interface does not describe yet."""
-    if not run.architecture.has_engine:
+    """Refuse an architecture that declares no commands for a controller from outside."""
+    if run.architecture.control is None:
         raise SimulationError(
-            f"{who}: the step interface drives engine, IVT and ISA commands; architecture "
-            f"{run.architecture.name!r} has no engine (use its built-in controllers)"
+            f"{who}: architecture {run.architecture.name!r} declares no commands for a "
+            "controller of one's own (Architecture.control); use its built-in controllers"
         )
