@@ -166,3 +166,38 @@ def test_the_plant_fmu_of_the_automatic_has_its_gear_commands(tmp_path, short_cy
     assert gear == plant.sensors.gear >= 2.0  # it shifted on the way to 50 km/h
     assert v == plant.sensors.vehicle_speed_m_s > 3.0
     assert fuel == plant.outputs()["fuel_mass_kg"] > 0.0
+
+
+class MotorRule:
+    """A battery-electric car's controller: the motor gives the driver's wheel torque through
+    the reduction (and regenerates what the brake pedal asks, within its limits)."""
+
+    name = "motor rule"
+    period_s = 0.008
+
+    def reset(self, vehicle, cycle):
+        self.k = vehicle.reduction.ratio
+
+    def step(self, s):
+        if s.brake_pedal > 0.0:
+            motor = max(-s.brake_torque_demand_n_m / self.k, s.motor_torque_min_n_m)
+            return {
+                "motor_torque_n_m": motor,
+                "brake_torque_n_m": s.brake_torque_demand_n_m + motor * self.k,
+            }
+        torque = min(s.wheel_torque_demand_n_m / self.k, s.motor_torque_max_n_m)
+        return {"motor_torque_n_m": torque, "brake_torque_n_m": 0.0}
+
+
+def test_a_battery_electric_car_takes_motor_and_brake_commands(short_cycle):
+    result = hevsim.simulate("bev", short_cycle, CONFIG, controller=MotorRule())
+    s = result.summary
+    assert s["speed_error_peak_km_h"] < s["trace_tolerance_km_h"]
+    assert s["regenerated_kwh"] > 0.0
+    with pytest.raises(ControllerError, match="architecture 'bev' takes no command 'gear'"):
+
+        class WithGear(MotorRule):
+            def step(self, s):
+                return {**super().step(s), "gear": 1}
+
+        hevsim.simulate("bev", short_cycle, CONFIG, controller=WithGear())

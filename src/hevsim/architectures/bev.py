@@ -54,7 +54,7 @@ from ..core import layout as L
 from ..core.interp import clip
 from ..core.jit import inline_kernel, kernel
 from ..units import J_PER_KWH
-from .base import Architecture, set_tolerances
+from .base import Architecture, ControlInterface, set_tolerances
 
 #: the architecture's own parameter slots
 P_REGEN_MAX_POWER = L.P_ARCH + 0  # most power regenerated at the wheels [W]
@@ -139,6 +139,48 @@ def local_step(u, r, cs, x, p, tab, dt, status):
 def interval_events(x, u, p, tab, aux, work, status):
     """The vehicle stops at rest (no clutch, no shaft of its own)."""
     clamp_vehicle_at_rest(x, p, status)
+
+
+def _sensors(stepped) -> dict[str, float]:
+    """The battery and the traction motor at a tick (the motor turns with the wheels)."""
+    run, x, p = stepped.run, stepped.x, stepped.run.p
+    battery = run.battery_tables
+    soc = float(x[L.X_SOC])
+    w = float(p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS] * x[L.X_VEHICLE_SPEED])
+    p_dis, p_chg = battery_power_limits(p, run.tab, soc)
+    t_min, t_max = isa_limits(p, run.tab, max(w, 0.0), p_dis, p_chg)
+    return {
+        "soc": soc,
+        "battery_voltage_v": float(np.interp(soc, battery.soc_grid, battery.ocv_v))
+        - float(x[L.X_POLARISATION]),
+        "motor_speed_rad_s": w,
+        "motor_torque_n_m": float(x[L.X_ISA_TORQUE]),
+        "motor_torque_min_n_m": float(t_min),
+        "motor_torque_max_n_m": float(t_max),
+    }
+
+
+def _limits(p) -> dict[str, tuple[float, float]]:
+    t = float(p[L.P_ISA_MAX_TORQUE])
+    return {"motor_torque_n_m": (-t, t), "brake_torque_n_m": (0.0, float(p[L.P_BRAKE_MAX_TORQUE]))}
+
+
+#: a user's controller commands the traction motor's torque and the friction brakes
+CONTROL = ControlInterface(
+    commands=(("motor_torque_n_m", L.R_ISA_TORQUE), ("brake_torque_n_m", L.R_BRAKE_TORQUE)),
+    required=("motor_torque_n_m", "brake_torque_n_m"),
+    sensors=(
+        "soc",
+        "battery_voltage_v",
+        "motor_speed_rad_s",
+        "motor_torque_n_m",
+        "motor_torque_min_n_m",
+        "motor_torque_max_n_m",
+    ),
+    defaults=(),
+    limits=_limits,
+    read=_sensors,
+)
 
 
 def _bindings(vehicle):
@@ -281,4 +323,5 @@ ARCHITECTURE = Architecture(
     has_engine=False,
     has_battery=True,
     unused_fields=("rates.tcu_period_s",),  # a single reduction has no TCU
+    control=CONTROL,
 )
