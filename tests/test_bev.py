@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 import hevsim
 from hevsim.architectures import ARCHITECTURES
-from hevsim.errors import SimulationError, VehicleFileError
+from hevsim.errors import VehicleFileError
 
 BEV_CYCLES = ("ftp75", "hwfet", "wltc3b", "us06")
 
@@ -114,8 +114,9 @@ def test_bev_file_refuses_tables_it_does_not_use(tmp_path):
         hevsim.load_vehicle(path)
 
 
-def test_step_interface_refuses_the_bev_clearly():
+def test_step_interface_refuses_the_ivt_commands_on_the_bev_clearly():
     from hevsim.cosim import Commands
+    from hevsim.cosim.step import ControllerError
 
     class Nothing:
         name, period_s = "nothing", 0.008
@@ -125,7 +126,7 @@ def test_step_interface_refuses_the_bev_clearly():
         def step(self, s):
             return Commands(0.0, 0.0, 0.0)
 
-    with pytest.raises(SimulationError, match="has no engine"):
+    with pytest.raises(ControllerError, match="'bev' takes no command 'engine_torque_n_m'"):
         hevsim.simulate("bev", "udds", controller=Nothing())
 
 
@@ -156,7 +157,8 @@ def test_bev_through_the_faces(tmp_path):
     assert "energy, at the battery" in (tmp_path / "r.html").read_text(encoding="utf-8")
 
 
-def test_plant_fmu_export_refuses_the_bev_in_one_line(tmp_path):
+def test_plant_fmu_of_the_bev_takes_motor_and_brake_commands(tmp_path):
+    from fmpy import read_model_description
     from typer.testing import CliRunner
 
     from hevsim import cli
@@ -165,5 +167,10 @@ def test_plant_fmu_export_refuses_the_bev_in_one_line(tmp_path):
     r = CliRunner().invoke(
         cli.app, ["fmu", "export", "-v", "bev", "-c", "jp1015", "--out", str(out)]
     )
-    assert r.exit_code != 0 and "has no engine" in r.output and "Traceback" not in r.output
-    assert not out.exists()
+    assert r.exit_code == 0, r.output
+    md = read_model_description(str(out), validate=True)
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    outputs = {v.name for v in md.modelVariables if v.causality == "output"}
+    assert inputs == ["motor_torque_n_m", "brake_torque_n_m"]
+    assert {"soc", "motor_torque_measured_n_m", "motor_torque_max_n_m"} <= outputs
+    assert "engine_speed_rad_s" not in outputs

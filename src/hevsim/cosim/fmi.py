@@ -78,8 +78,8 @@ FMI_SENSOR_NAMES: dict[str, str] = {
 
 
 def plant_signals(vehicle: VehicleConfig) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(commands, sensors) of the plant FMU of ``vehicle``: its architecture's commands, the
-    common sensors and its own, in the order of :class:`~hevsim.cosim.Commands` and
+    """(commands, sensors) of the plant FMU of ``vehicle``: its architecture's commands in
+    the order it declares them, and the common sensors and its own in the order of
     :class:`~hevsim.cosim.Sensors`."""
     from ..architectures.base import COMMON_SENSORS
 
@@ -689,7 +689,7 @@ class FMUController:
                     f"{' or '.join(allowed)}, it is {v.type}"
                 )
             outputs[command] = v
-        if not any(set(req) <= set(outputs) for req in _required_sets()):
+        if not any(set(req) <= set(outputs) for req in _required_sets().values()):
             missing = [c for c in REQUIRED_COMMANDS if c not in outputs]
             others = "; ".join(
                 f"{arch}: {', '.join(req)}" for arch, req in _required_sets().items()
