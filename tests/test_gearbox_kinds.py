@@ -139,7 +139,10 @@ def test_the_amt_burns_within_a_few_per_cent_of_the_dct_on_hwfet(dct, amt):
     [
         ({"gearbox.kind": "cvt"}, r"gearbox\.kind.*'automatic', 'dct' or 'amt'"),
         ({"launch_clutch.capacity_n_m": -1.0}, r"launch_clutch\.capacity_n_m"),
-        ({"launch_clutch.launch_speed_full_rpm": 900.0}, r"launch_speed_full_rpm .* below"),
+        (
+            {"launch_clutch.launch_speed_full_rpm": 900.0},
+            r"launch_speed_full_rpm .* at least 200 rpm",
+        ),
         ({"shift_schedule.lockup_min_gear": 2}, r"lockup_min_gear.*'dct' has none"),
     ],
 )

@@ -37,9 +37,8 @@ P_INERTIA_PHASE = L.P_ARCH + 9  # [s]
 P_TCU_PERIOD = L.P_ARCH + 10  # [s]
 # gearbox variants (appended): the kind, and the DCT's / AMT's launch control
 P_GB_KIND = L.P_ARCH + 16  # KIND_AUTOMATIC, KIND_DCT or KIND_AMT
-P_LAUNCH_SPEED = L.P_ARCH + 17  # engine speed held at a launch with no torque [rad/s]
-P_LAUNCH_SPEED_SLOPE = L.P_ARCH + 18  # its rise per N m of engine torque request [rad/s/N m]
-P_LAUNCH_GAIN = L.P_ARCH + 19  # clutch torque per rad/s above the launch speed [N m s/rad]
+P_LAUNCH_SPEED = L.P_ARCH + 17  # engine speed where the launch clutch starts to take torque [rad/s]
+P_LAUNCH_GAIN = L.P_ARCH + 18  # launch-clutch torque per rad/s above it [N m s/rad]
 
 KIND_AUTOMATIC = 0.0
 KIND_DCT = 1.0
@@ -47,6 +46,8 @@ KIND_AMT = 2.0
 KINDS = {"automatic": KIND_AUTOMATIC, "dct": KIND_DCT, "amt": KIND_AMT}
 #: a closed launch clutch opens when the input shaft falls below this share of idle speed
 LAUNCH_OPEN_IDLE_SHARE = 0.9
+#: the launch control moves the clutch over its range in at least this many apply lags
+LAUNCH_TRAVEL_TAUS = 4.0
 
 #: a shift whose inertia phase lasts this many times its nominal duration is synchronised
 SHIFT_TIMEOUT = 4.0
@@ -275,25 +276,33 @@ def shift_torque_reduction(u, x, p, tab):
 
 
 @inline_kernel
-def launch_clutch_command(u, r, p):
+def launch_clutch_command(u, r, p, dt):
     """Launch-clutch engagement of a DCT or an AMT (0..1) from the engine and input-shaft
     speeds on the bus: closed (and kept closed) once the slip is within twice the slip band
     above idle; opened below idle or with nothing asked at standstill; otherwise torque-
-    controlled so that the engine holds its launch speed (see
-    :mod:`hevsim.components.launch_clutch`)."""
+    controlled by the engine speed, ``T_c = K (w_e - w_launch)``, so the engine settles where
+    the clutch takes its torque (a governor, as a torque converter's capacity is; see
+    :mod:`hevsim.components.launch_clutch`). The command moves at most
+    its whole range in :data:`LAUNCH_TRAVEL_TAUS` apply lags (a clutch released at once
+    against a lagging throttle chatters)."""
     w_e = r[L.R_ENGINE_SPEED]
     w_in = r[L.R_INPUT_SPEED]
     w_idle = p[L.P_IDLE_SPEED]
-    if u[L.U_LOCKUP] >= 1.0 and w_in >= LAUNCH_OPEN_IDLE_SHARE * w_idle:
+    c_now = u[L.U_LOCKUP]
+    if c_now >= 1.0 and w_in >= LAUNCH_OPEN_IDLE_SHARE * w_idle:
         return 1.0
+    target = 0.0
     if w_in >= w_idle and abs(w_e - w_in) * p[P_LOCKUP_INV_SLIP] <= 2.0:
-        return 1.0
-    t_req = r[L.R_ENGINE_TORQUE]
-    if t_req <= 0.0:
-        return 0.0
-    w_launch = p[P_LAUNCH_SPEED] + p[P_LAUNCH_SPEED_SLOPE] * t_req
-    t_c = t_req + p[P_LAUNCH_GAIN] * (w_e - w_launch)
-    return clip(t_c / p[P_LOCKUP_CAPACITY], 0.0, 1.0)
+        target = 1.0
+    elif r[L.R_ENGINE_TORQUE] > 0.0:
+        t_c = p[P_LAUNCH_GAIN] * (w_e - p[P_LAUNCH_SPEED])
+        target = clip(t_c / p[P_LOCKUP_CAPACITY], 0.0, 1.0)
+    step = dt / (LAUNCH_TRAVEL_TAUS * p[L.P_TAU_CLUTCH])
+    if target > c_now + step:
+        return c_now + step if target < 1.0 else 1.0
+    if target < c_now - step:
+        return c_now - step
+    return target
 
 
 @inline_kernel
@@ -367,7 +376,7 @@ def tcu_step(u, r, p, tab):
             amt_reengage(u, r, p, dt)
             return
     elif kind > 0.5:
-        u[L.U_LOCKUP] = launch_clutch_command(u, r, p)
+        u[L.U_LOCKUP] = launch_clutch_command(u, r, p, dt)
     if phase < 0.5:
         target = clip(r[L.R_GEAR], 1.0, p[P_N_GEARS])
         if target != gear:
@@ -392,7 +401,7 @@ def tcu_step(u, r, p, tab):
         if kind < 0.5:
             u[L.U_LOCKUP] = clip(r[L.R_LOCKUP], 0.0, 1.0)
         elif amt:
-            u[L.U_LOCKUP] = launch_clutch_command(u, r, p)
+            u[L.U_LOCKUP] = launch_clutch_command(u, r, p, dt)
         return
     if kind < 0.5:
         u[L.U_LOCKUP] = 0.0
@@ -441,7 +450,7 @@ def pack_converter(params: TorqueConverterParams, curves: ConverterCurves, p, ta
 def pack_launch_clutch(params: LaunchClutchParams, peak_torque_n_m: float, p, tables) -> None:
     """A DCT's or AMT's launch clutch in the converter's place: the lock-up clutch's slots
     hold the clutch, the converter's curves pass no torque, the turbine is the input shaft;
-    the launch speed rises to its full-load value at the engine's ``peak_torque_n_m``."""
+    the clutch takes the engine's ``peak_torque_n_m`` at the full-load launch speed."""
     p[P_TURBINE_INERTIA] += params.driven_inertia_kg_m2
     _, p[P_TC_INV_DSR] = grid_descriptor(SPEED_RATIO_GRID, "converter speed ratio")
     p[P_TC_COAST_FACTOR] = 0.0
@@ -451,8 +460,7 @@ def pack_launch_clutch(params: LaunchClutchParams, peak_torque_n_m: float, p, ta
     w0 = params.launch_speed_rpm * RAD_S_PER_RPM
     w1 = params.launch_speed_full_rpm * RAD_S_PER_RPM
     p[P_LAUNCH_SPEED] = w0
-    p[P_LAUNCH_SPEED_SLOPE] = (w1 - w0) / peak_torque_n_m
-    p[P_LAUNCH_GAIN] = params.launch_gain_n_m_per_rpm / RAD_S_PER_RPM
+    p[P_LAUNCH_GAIN] = peak_torque_n_m / (w1 - w0)
     tables[L.T_TC_TORQUE_RATIO] = np.ones_like(SPEED_RATIO_GRID)
     tables[L.T_TC_CAPACITY] = np.zeros_like(SPEED_RATIO_GRID)
 

@@ -9,12 +9,15 @@ A friction clutch between the engine and the gearbox input in place of a torque 
 micro-slip of a closed wet clutch; a dry clutch's pressure plate in the AMT). Its slip loss
 ``T_c (w_e - w_in)`` is booked in the audit as ``lockup_clutch_loss_j``.
 
-Launch control (the TCU, at its own rate): below the closing speed the clutch is torque-
-controlled, ``T_c = T_e,req + K (w_e - w_launch)``, so the engine runs up to its launch speed
-``w_launch`` (from ``launch_speed_rpm`` at no torque to ``launch_speed_full_rpm`` at full load)
-and the car pulls away on the slipping clutch; once the slip is within twice the slip band the
-clutch closes, and it opens again when the input shaft falls below the idle speed (the car
-coasting to a stop) or when nothing is asked of the engine at standstill.
+Launch control (the TCU, at its own rate): below the closing speed the clutch torque follows
+the engine speed, ``T_c = K (w_e - w_0)`` with ``w_0`` = ``launch_speed_rpm`` and ``K`` such
+that the clutch takes the engine's peak torque at ``launch_speed_full_rpm``: the engine settles
+where the clutch takes what it gives (a governor, as a torque converter's capacity is, and free
+of the engine-clutch-driver oscillation a clutch torque fed forward from the engine's request
+shows), and the car pulls away on the slipping clutch. Once the slip is within twice the slip
+band the clutch closes; it opens again when the input shaft falls below 0.9 x idle speed (the
+car coasting to a stop) or when nothing is asked of the engine. The command moves over its
+range in no less than four apply lags.
 
 References
 ----------
@@ -49,16 +52,13 @@ class LaunchClutchParams(Params):
         description="clutch disc(s) and gearbox input shaft(s), turning with the input [kg m2]",
     )
     launch_speed_rpm: float = Field(
-        1100.0, ge=500.0, le=4000.0, description="engine speed held at a gentle launch [rpm]"
+        1000.0,
+        ge=500.0,
+        le=4000.0,
+        description="engine speed where the clutch starts to take torque [rpm]",
     )
     launch_speed_full_rpm: float = Field(
-        2500.0, ge=500.0, le=6000.0, description="engine speed held at a full-load launch [rpm]"
-    )
-    launch_gain_n_m_per_rpm: float = Field(
-        0.15,
-        gt=0.0,
-        le=10.0,
-        description="clutch torque added per rpm of engine speed above the launch speed [N m/rpm]",
+        2500.0, ge=500.0, le=6000.0, description="engine speed of a full-load launch [rpm]"
     )
     mass_kg: float = Field(
         10.0, ge=0.0, le=200.0, description="clutch(es) and actuator, beyond the gearbox [kg]"
@@ -66,9 +66,9 @@ class LaunchClutchParams(Params):
 
     @model_validator(mode="after")
     def _launch_speeds(self) -> LaunchClutchParams:
-        if self.launch_speed_full_rpm < self.launch_speed_rpm:
+        if self.launch_speed_full_rpm < self.launch_speed_rpm + 200.0:
             raise ValueError(
-                f"launch_speed_full_rpm ({self.launch_speed_full_rpm}) must not lie below "
-                f"launch_speed_rpm ({self.launch_speed_rpm})"
+                f"launch_speed_full_rpm ({self.launch_speed_full_rpm}) must lie at least 200 rpm "
+                f"above launch_speed_rpm ({self.launch_speed_rpm})"
             )
         return self
