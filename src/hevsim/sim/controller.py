@@ -180,7 +180,7 @@ class BuiltinSupervisor:
         """Give the controller the run's arrays (called by the runner)."""
         self._run = run
 
-    def step(self, sensors: Sensors) -> dict[str, float]:
+    def step(self, sensors: Sensors) -> Commands:
         run = self._run
         if run is None:
             raise RuntimeError("BuiltinSupervisor.step called outside a run")
@@ -188,7 +188,7 @@ class BuiltinSupervisor:
         for key in BOOL_COMMANDS:
             if key in out:
                 out[key] = out[key] > 0.5
-        return out
+        return Commands(**out)  # the architecture's commands; the others stay None
 
 
 def read_sensors(run: SteppedRun) -> Sensors:
