@@ -109,7 +109,7 @@ def warm_runs(vehicle, cycle: str, repeat: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--vehicle", default="baseline", choices=("baseline", "hev", "bev", "cx5_at")
+        "--vehicle", default="baseline", choices=("baseline", "hev", "bev", "cx5_at", "cla250_dct")
     )
     parser.add_argument(
         "--cycles",
