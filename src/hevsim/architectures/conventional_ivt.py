@@ -32,6 +32,7 @@ from .fuel import fuel_summary
 from .ivt_driveline import (
     IVT_CHANNELS,
     IVT_COMPONENTS,
+    IVT_CONTROL,
     engine_on_shaft,
     ivt_initial_state,
     ivt_interval_events,
@@ -190,4 +191,5 @@ ARCHITECTURE = Architecture(
     has_engine=True,
     has_battery=False,
     n_states=L.N_PAPER_STATES,
+    control=IVT_CONTROL,
 )

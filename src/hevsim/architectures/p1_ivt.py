@@ -58,6 +58,7 @@ from .fuel import battery_summary, fuel_summary
 from .ivt_driveline import (
     IVT_CHANNELS,
     IVT_COMPONENTS,
+    IVT_CONTROL,
     engine_on_shaft,
     ivt_initial_state,
     ivt_interval_events,
@@ -422,4 +423,5 @@ ARCHITECTURE = Architecture(
     has_engine=True,
     has_battery=True,
     n_states=L.N_PAPER_STATES,
+    control=IVT_CONTROL,
 )
