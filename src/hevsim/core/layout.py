@@ -41,7 +41,12 @@ X_E_CONVERTER_LOSS = 28  # hydrodynamic loss of the open converter, T_p w_e - T_
 X_E_GEARBOX_LOSS = 29  # gear mesh, bearing and pump loss of a stepped gearbox
 X_E_SHIFT_LOSS = 30  # slip of the gearbox's shift clutches
 X_E_TURBINE_KINETIC = 31  # kinetic energy of the turbine shaft, set at each communication point
-N_STATES = 32
+# power-split (appended): X_INPUT_SPEED is the engine and carrier, X_ISA_TORQUE is MG2's
+X_MG1_TORQUE = 32  # MG1 torque on the sun, after its torque lag [N m]
+X_E_MG1_LOSS = 33  # MG1 and inverter losses
+X_E_PLANETARY_LOSS = 34  # planetary gear mesh loss
+X_E_MG1_KINETIC = 35  # kinetic energy of the sun and MG1 rotor, set at each communication point
+N_STATES = 36
 N_AUDIT_FIRST = X_E_FUEL
 
 # --- algebraic outputs of one derivative evaluation (sensors and log) ---
@@ -56,7 +61,11 @@ A_BATTERY_VOLTAGE = 7  # [V]
 A_SLIP_SPEED = 8  # R * w_in - w_out [rad/s]
 A_OUTPUT_MAX_TORQUE = 9  # T_max(R) of eq. (4) [N m]
 A_RESISTANCE_FORCE = 10  # rolling + aero + grade + brakes [N]
-N_AUX = 11
+# power-split (appended)
+A_MG1_SPEED = 11  # sun and MG1 speed [rad/s]
+A_MG2_SPEED = 12  # MG2 speed [rad/s]
+A_MG1_ELEC_POWER = 13  # MG1 electrical power [W] (negative generating)
+N_AUX = 14
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
@@ -78,7 +87,9 @@ U_SHIFT_TORQUE = 14  # torque of the slipping shift clutch at the gearbox input 
 U_SHIFT_RATIO = 15  # ratio of the gear whose clutch slips in the inertia phase [-]
 U_SHIFT_TIME = 16  # time since the shift began [s]
 U_LOCKUP = 17  # converter lock-up clutch command 0..1
-N_INPUTS = 18
+# power-split (appended)
+U_MG1_TORQUE = 18  # MG1 torque command [N m]
+N_INPUTS = 19
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -197,7 +208,7 @@ P_DRV_COAST_BAND = 107  # accelerator-loop output between -band and 0 coasts, no
 P_DRV_BRAKE_RATE = 108  # fastest rise of the brake pedal [1/s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
 P_ARCH = 109
-N_ARCH_PARAMS = 16
+N_ARCH_PARAMS = 24
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
 P_TABLES = P_ARCH + N_ARCH_PARAMS
@@ -225,7 +236,13 @@ T_TC_TORQUE_RATIO = 20  # [speed ratio 0..1] torque-converter torque ratio T_t /
 T_TC_CAPACITY = 21  # [speed ratio 0..1] impeller torque per impeller speed squared [N m s2]
 T_UPSHIFT_SPEED = 22  # [gear - 1, pedal 0..1] upshift from this gear above this speed [m/s]
 T_DOWNSHIFT_SPEED = 23  # [gear - 2, pedal 0..1] downshift from gear + 1 below this speed [m/s]
-N_TABLES = 24
+# power-split (appended)
+T_MG1_LOSS = 24  # [speed, torque] MG1 loss [W]
+T_MG1_MAX_MOTOR = 25  # [speed] [N m]
+T_MG1_MAX_GEN = 26  # [speed] [N m], positive magnitude
+T_SPLIT_ENGINE_POWER = 27  # [s x wheel power, vehicle speed] ECMS engine power, 0 = off [W]
+T_SPLIT_LINE_SPEED = 28  # [engine power] best-efficiency engine speed [rad/s]
+N_TABLES = 29
 N_PARAMS = P_TABLES + 3 * N_TABLES
 
 # --- supervisory-controller state (8 ms) and local-controller state (1 kHz) ---
@@ -245,7 +262,9 @@ R_GEAR = 10  # gear wanted
 R_LOCKUP = 11  # lock-up clutch wanted 0..1
 R_TURBINE_TORQUE = 12  # estimated torque into the gearbox [N m]
 R_OUTPUT_SPEED = 13  # gearbox output speed [rad/s]
-N_REQUESTS = 14
+# power-split (appended)
+R_RING_TORQUE = 14  # torque wanted at the ring from MG1's reaction and MG2 together [N m]
+N_REQUESTS = 15
 
 MODE_STANDSTILL = 0
 MODE_TRACTION = 1
@@ -306,7 +325,9 @@ S_SUBSTEP_LIMIT = 18  # intervals where the solver hit its substep limit
 S_MAX_SLIP = 19
 S_FUEL_CUT_STEPS = 20
 S_GEAR_SHIFTS = 21  # completed gear shifts
-N_STATUS = 22
+# power-split (appended)
+S_MG1_LIMITED = 22  # 1 kHz steps where MG1's speed-control torque hit its envelope
+N_STATUS = 23
 
 # --- log channels ---
 L_TIME = 0
@@ -340,7 +361,11 @@ L_THROTTLE = 27
 L_GEAR = 28
 L_TURBINE_SPEED = 29
 L_LOCKUP = 30
-N_LOG = 31
+# power-split (appended)
+L_MG1_SPEED = 31
+L_MG1_TORQUE = 32
+L_MG2_SPEED = 33
+N_LOG = 34
 
 LOG_CHANNELS = (
     ("time_s", "s", "simulation time"),
@@ -378,6 +403,10 @@ LOG_CHANNELS = (
     ("gear", "-", "engaged gear of a stepped gearbox (the off-going one while shifting)"),
     ("turbine_speed_rad_s", "rad/s", "torque-converter turbine (gearbox input) speed"),
     ("lockup_engagement", "-", "converter lock-up clutch engagement 0..1"),
+    # power-split (appended)
+    ("mg1_speed_rad_s", "rad/s", "MG1 (sun) speed of a power-split"),
+    ("mg1_torque_n_m", "N m", "MG1 torque on the sun (negative generating at positive speed)"),
+    ("mg2_speed_rad_s", "rad/s", "MG2 speed of a power-split (its torque is isa_torque_n_m)"),
 )
 assert len(LOG_CHANNELS) == N_LOG
 

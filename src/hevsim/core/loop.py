@@ -351,6 +351,9 @@ def run_segment(
             row[L.L_GEAR] = u[L.U_GEAR]
             row[L.L_TURBINE_SPEED] = x[L.X_TURBINE_SPEED]
             row[L.L_LOCKUP] = x[L.X_CLUTCH] if x[L.X_CLUTCH] < u[L.U_LOCKUP] else u[L.U_LOCKUP]
+            row[L.L_MG1_SPEED] = aux[L.A_MG1_SPEED]
+            row[L.L_MG1_TORQUE] = x[L.X_MG1_TORQUE]
+            row[L.L_MG2_SPEED] = aux[L.A_MG2_SPEED]
             n_logged += 1
         if step == n_steps:
             ls[LS_DONE] = 1.0

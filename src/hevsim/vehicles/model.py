@@ -49,11 +49,13 @@ from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
 from ..components.isa import IsaParams
 from ..components.ivt import IvtParams
+from ..components.planetary import PlanetaryParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
 from ..controllers.ev_supervisor import EvSupervisorParams
 from ..controllers.shift_schedule import ShiftScheduleParams
+from ..controllers.split_supervisor import PowerSplitSupervisorParams
 from ..controllers.supervisor import (
     HYBRID_ONLY_FIELDS,
     STRATEGY_FIELDS,
@@ -185,6 +187,11 @@ class VehicleConfig(Params):
     torque_converter: TorqueConverterParams | None = None
     gearbox: GearboxParams | None = None
     shift_schedule: ShiftScheduleParams | None = None
+    # power-split hybrid (architecture "power_split")
+    planetary: PlanetaryParams | None = None
+    mg1: IsaParams | None = None
+    mg2: IsaParams | None = None
+    split_supervisor: PowerSplitSupervisorParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -227,6 +234,8 @@ class VehicleConfig(Params):
             if self.accessory.kind != "electrical":
                 raise ValueError("accessory.kind must be 'electrical' without an engine")
             return self
+        if self.architecture_name == "power_split":
+            return self._power_split_is_complete()
         if self.architecture_name == "conventional_at":
             for table in ("torque_converter", "gearbox", "shift_schedule"):
                 if getattr(self, table) is None:
@@ -279,6 +288,20 @@ class VehicleConfig(Params):
                 )
         return self
 
+    def _power_split_is_complete(self) -> VehicleConfig:
+        for table in ("planetary", "mg1", "mg2", "battery", "split_supervisor"):
+            if getattr(self, table) is None:
+                raise ValueError(f"a power-split hybrid needs [{table}]")
+        if self.accessory.kind != "electrical":
+            raise ValueError("accessory.kind must be 'electrical' on a power-split hybrid")
+        bat, sup = self.battery, self.split_supervisor
+        if not bat.soc_min <= sup.soc_target <= bat.soc_max:
+            raise ValueError(
+                f"split_supervisor.soc_target ({sup.soc_target}) must lie within "
+                f"[battery.soc_min, battery.soc_max] = [{bat.soc_min}, {bat.soc_max}]"
+            )
+        return self
+
     @property
     def derived_test_mass_kg(self) -> float:
         """Test mass from the components [kg]: glider + engine + IVT (+ ISA + battery)."""
@@ -292,6 +315,15 @@ class VehicleConfig(Params):
                 "body.glider_mass_kg": self.body.glider_mass_kg,
                 "motor.mass_kg": self.motor.mass_kg,
                 "traction_battery.mass_kg": self.traction_battery.mass_kg,
+            }
+        if self.architecture_name == "power_split":
+            return {
+                "body.glider_mass_kg": self.body.glider_mass_kg,
+                "engine.mass_kg": self.engine.mass_kg,
+                "planetary.mass_kg": self.planetary.mass_kg,
+                "mg1.mass_kg": self.mg1.mass_kg,
+                "mg2.mass_kg": self.mg2.mass_kg,
+                "battery.mass_kg": self.battery.mass_kg,
             }
         if self.architecture_name == "conventional_at":
             return {
