@@ -123,6 +123,9 @@ ENGINE_RUNNING = 2.0
 
 #: MG1's speed limit is kept this far inside (the target's margin) [-]
 MG1_SPEED_MARGIN = 0.95
+#: the engine stops once the accelerator has been released this long (a lift of the foot
+#: while cruising does not stop it; braking does at once) [s]
+OVERRUN_STOP_S = 1.5
 #: bound of the speed loop's integral [N m]
 SPEED_I_MAX = 60.0
 
@@ -214,8 +217,10 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     w_hi = (b * w_r + w_s_max) / a
     if w_hi > p[P_ENGINE_MAX_SPEED]:
         w_hi = p[P_ENGINE_MAX_SPEED]
-    p_f = cs[L.C_POWER_FILT] if acc > 0.0 else 0.0
-    if p_f < 0.0:
+    # the ECMS reads the filtered demand, or the present one when it is higher (a start is not
+    # delayed by the filter; a stop is)
+    p_f = cs[L.C_POWER_FILT] if cs[L.C_POWER_FILT] > p_wheel_dem else p_wheel_dem
+    if p_f < 0.0 or acc <= 0.0:
         p_f = 0.0
     p_e = ecms_engine_power(cs, p, tab, p_f, v, soc)
     if acc <= 0.0 and soc >= p[L.P_SOC_LOW]:
@@ -241,7 +246,11 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             cs[L.C_ENGINE_TIMER] = 0.0
             cs[L.C_TARGET_SPEED] = w_e
             status[L.S_ENGINE_STARTS] += 1.0
-    elif not low_soc and (not traction or (p_e <= 1.0 and timer > p[P_ENGINE_MIN_ON])):
+    elif not low_soc and (
+        brk > 0.0
+        or cs[L.C_OVERRUN_TIMER] > OVERRUN_STOP_S
+        or (traction and p_e <= 1.0 and timer > p[P_ENGINE_MIN_ON])
+    ):
         state = ENGINE_OFF
         cs[L.C_ENGINE_TIMER] = 0.0
         status[L.S_ENGINE_STOPS] += 1.0
@@ -481,7 +490,7 @@ def pack_supervisor_of(vehicle, packing) -> None:
     p[P_ENGINE_MIN_ON] = sup.engine_min_on_s
     p[P_ENGINE_MIN_OFF] = sup.engine_min_off_s
     p[P_ENGINE_MAX_SPEED] = engine_map.max_speed_rad_s
-    p[P_ENGINE_MIN_POWER] = float(tables.line_power_grid_w[-1]) * 0.05
+    p[P_ENGINE_MIN_POWER] = tables.engine_min_power_w
     p[P_LINE_P0], p[P_LINE_INV_DP] = grid_descriptor(tables.line_power_grid_w, "line power")
     packing.tables[L.T_SPLIT_LINE_SPEED] = tables.line_speed_rad_s
     p[L.P_V_GRID0], p[L.P_V_INV_DV] = grid_descriptor(tables.speed_grid_m_s, "split speed")

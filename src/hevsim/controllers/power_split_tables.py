@@ -33,6 +33,7 @@ class PowerSplitTables:
 
     line_power_grid_w: np.ndarray
     line_speed_rad_s: np.ndarray
+    engine_min_power_w: float
     s_grid: np.ndarray
     wheel_power_grid_w: np.ndarray
     speed_grid_m_s: np.ndarray
@@ -128,6 +129,12 @@ def build_power_split_tables(
     # --- engine line
     line_p = np.linspace(0.0, p_e_max, 61)
     line_w = best_efficiency_line(engine, line_p)
+    line_eff = line_p / np.maximum(
+        lhv * uniform_interp2(
+            engine.fuel_rate_kg_s, w_full, engine.torque_grid_n_m, line_w, line_p / line_w
+        ),
+        1e-12,
+    )
 
     # --- grids [P_wheel, v, P_e]
     v_grid = np.linspace(0.0, max_speed_m_s, n_speed)
@@ -189,6 +196,9 @@ def build_power_split_tables(
         c_ev = np.where(ok_ev, s * p_ev / lhv, np.inf)
         choice = np.where(np.isfinite(c_best), p_cand[j], p_e_max)
         out[i] = np.where(np.isfinite(c_ev) & (c_ev <= c_best), 0.0, choice)
+    # at rest no wheel power is possible: the first speed takes the next one's choice, so a
+    # demand that the filter still holds as the car stops does not ask for full power
+    out[:, :, 0] = out[:, :, 1]
 
     # --- the full accelerator: engine at full load within the carrier window, MG1 reacting,
     # MG2 at its envelope within what the battery and MG1's generation give it
@@ -201,9 +211,14 @@ def build_power_split_tables(
     t_mg2_bat = 0.9 * (battery_discharge_w - accessory_w + 0.9 * p_gen) / np.maximum(w_m2, 1.0)
     t_ring_max = (b / a) * t_c_top + g * np.minimum(t_mg2_env, t_mg2_bat)
     max_wheel = planetary.final_drive_ratio * eta_fd * t_ring_max
+    # the smallest power the engine runs at when it must run (min-on time, low SOC): where the
+    # line first reaches 90 % of its best efficiency
+    good = line_eff >= 0.9 * np.max(line_eff)
+    min_power = float(line_p[np.argmax(good)])
     return PowerSplitTables(
         line_power_grid_w=line_p,
         line_speed_rad_s=line_w,
+        engine_min_power_w=min_power,
         s_grid=np.asarray(s_grid, dtype=float),
         wheel_power_grid_w=p_grid,
         speed_grid_m_s=v_grid,
