@@ -12,9 +12,9 @@ Supervisory controller (ours, 8 ms):
 
 * **Engine on/off and operating point**: an equivalent-consumption minimisation (ECMS)
   tabulated before the run gives, for the filtered wheel power, the vehicle speed and the
-  equivalence factor ``s = s0 + K (SOC_target - SOC)``, the engine power (0: electric drive);
-  the engine runs on its best-efficiency line at that power, its speed clipped to the window
-  MG1's speed limit allows at this vehicle speed. Above the electric-drive speed limit, where
+  equivalence factor ``s = s0 + K (SOC_target - SOC)``, the engine power (0: electric drive)
+  and its speed: the best-efficiency line's, unless another speed in the window MG1's speed
+  limit allows costs less with both machines' losses counted (``power_split_tables``). Above the electric-drive speed limit, where
   MG1 would overspeed with the carrier held, or below a SOC floor the engine runs. It runs at
   least ``engine_min_on_s`` once started and stays stopped ``engine_min_off_s``.
 * **MG1** (1 kHz) holds the engine at its speed target through the sun: a PI loop on the
@@ -178,7 +178,7 @@ def derivatives(x, u, p, tab, dx, aux):
 
 @inline_kernel
 def ecms_engine_power(cs, p, tab, p_f, v, soc):
-    """The tabulated ECMS choice of engine power [W] (0: electric drive)."""
+    """The tabulated ECMS choice: engine power [W] (0: electric drive) and speed [rad/s]."""
     s_factor = clip(
         p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
         p[L.P_ECMS_S_MIN],
@@ -186,10 +186,16 @@ def ecms_engine_power(cs, p, tab, p_f, v, soc):
     )
     cs[L.C_ECMS_S] = s_factor
     s_index = (s_factor - p[L.P_ECMS_SG0]) * p[L.P_ECMS_INV_DS]
-    return lookup_sliced(
-        tab, p, L.T_SPLIT_ENGINE_POWER, int(p[L.P_ECMS_NP]), s_index,
+    n_rows = int(p[L.P_ECMS_NP])
+    p_e = lookup_sliced(
+        tab, p, L.T_SPLIT_ENGINE_POWER, n_rows, s_index,
         p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
     )  # fmt: skip
+    w_e = lookup_sliced(
+        tab, p, L.T_SPLIT_ENGINE_SPEED, n_rows, s_index,
+        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
+    )  # fmt: skip
+    return p_e, w_e
 
 
 @kernel
@@ -222,7 +228,7 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     p_f = cs[L.C_POWER_FILT] if cs[L.C_POWER_FILT] > p_wheel_dem else p_wheel_dem
     if p_f < 0.0 or acc <= 0.0:
         p_f = 0.0
-    p_e = ecms_engine_power(cs, p, tab, p_f, v, soc)
+    p_e, w_ecms = ecms_engine_power(cs, p, tab, p_f, v, soc)
     if acc <= 0.0 and soc >= p[L.P_SOC_LOW]:
         p_e = 0.0
     low_soc = soc < p[L.P_SOC_LOW]
@@ -263,9 +269,10 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         w_target = p[L.P_ENGINE_START_SPEED] * 1.05
         mode = L.MODE_CRANKING
     elif state == ENGINE_RUNNING:
-        if p_e < p[P_ENGINE_MIN_POWER]:
+        w_line = w_ecms
+        if p_e <= 1.0:  # the ECMS would stop it, but it must run (min-on time, low SOC)
             p_e = p[P_ENGINE_MIN_POWER]
-        w_line = lookup1(tab, p, L.T_SPLIT_LINE_SPEED, p[P_LINE_P0], p[P_LINE_INV_DP], p_e)
+            w_line = lookup1(tab, p, L.T_SPLIT_LINE_SPEED, p[P_LINE_P0], p[P_LINE_INV_DP], p_e)
         w_line = clip(w_line, w_lo if w_lo > idle else idle, w_hi)
         w_target, _ = rate_limited_target(cs, p, w_line, dt)
         w_now = w_e if w_e > idle else idle
@@ -503,6 +510,7 @@ def pack_supervisor_of(vehicle, packing) -> None:
     p[L.P_ECMS_S_MIN] = float(tables.s_grid[0])
     p[L.P_ECMS_S_MAX] = float(tables.s_grid[-1])
     packing.tables[L.T_SPLIT_ENGINE_POWER] = tables.engine_power_w.reshape(n_s * n_pw, -1)
+    packing.tables[L.T_SPLIT_ENGINE_SPEED] = tables.engine_speed_rad_s.reshape(n_s * n_pw, -1)
 
 
 def _initial_state(vehicle, v0_m_s, initial_soc, packing):

@@ -12,6 +12,11 @@
   maps. Candidates beyond an envelope (engine full load, MG1 and MG2 torque, MG1 speed, the
   battery's power at the SOC target) are refused; above the electric-drive speed limit the
   engine cannot be off.
+* ``engine_speed_rad_s(s, P_wheel, v)``: the engine speed of that choice. The candidates are
+  each engine power at its line speed and at speeds across the window; the one of least
+  equivalent consumption is kept, so the speed is the line's unless running faster or slower
+  saves more in the machines than it costs in the engine (at highway speeds the line's
+  1000 rpm would turn MG1 backwards and circulate power through both machines).
 * ``max_wheel_torque_n_m(v)``: what the full accelerator asks for.
 """
 
@@ -38,6 +43,7 @@ class PowerSplitTables:
     wheel_power_grid_w: np.ndarray
     speed_grid_m_s: np.ndarray
     engine_power_w: np.ndarray
+    engine_speed_rad_s: np.ndarray
     max_wheel_torque_n_m: np.ndarray
 
 
@@ -100,6 +106,7 @@ def build_power_split_tables(
     n_speed: int = 51,
     n_power: int = 46,
     n_engine_power: int = 40,
+    n_engine_speed: int = 10,
 ) -> PowerSplitTables:
     """Tabulate the line, the ECMS engine power and the wheel-torque envelope.
 
@@ -142,9 +149,26 @@ def build_power_split_tables(
     w_lo, w_hi = carrier_speed_window_rad_s(w_r, mg1.max_speed_rad_s, s_n, r_n)
     w_lo = np.maximum(w_lo, engine.idle_speed_rad_s)
     w_hi = np.minimum(w_hi, engine.max_speed_rad_s)
-    p_cand = np.linspace(0.05 * p_e_max, p_e_max, n_engine_power)
-    w_e = np.clip(np.interp(p_cand, line_p, line_w)[None, :], w_lo[:, None], w_hi[:, None])
-    t_e = p_cand[None, :] / w_e  # [v, P_e]
+    # engine candidates [v, (P_e, speed)]: each power at its line speed and at n_engine_speed
+    # speeds across the window (near the mechanical point MG1 turns slowly and little power
+    # circulates through the machines)
+    # (no power below where the line reaches 90 % of its best efficiency: the engine does not
+    # run where it is poor; electric drive or a higher load covers such demands)
+    good = line_eff >= 0.9 * np.max(line_eff)
+    min_power = float(line_p[np.argmax(good)])
+    p_levels = np.linspace(min_power, p_e_max, n_engine_power)
+    w_line = np.clip(np.interp(p_levels, line_p, line_w)[None, :], w_lo[:, None], w_hi[:, None])
+    frac = np.linspace(0.0, 1.0, n_engine_speed)
+    w_span = w_lo[:, None] + frac[None, :] * np.maximum(w_hi - w_lo, 0.0)[:, None]
+    w_e = np.concatenate(
+        [
+            w_line[:, :, None],
+            np.broadcast_to(w_span[:, None, :], (n_speed, n_engine_power, n_engine_speed)),
+        ],
+        axis=2,
+    ).reshape(n_speed, -1)
+    p_cand = np.repeat(p_levels, n_engine_speed + 1)
+    t_e = p_cand[None, :] / w_e  # [v, candidate]
     full = np.interp(w_e, w_full, engine.full_load_torque_n_m)
     fuel = uniform_interp2(
         engine.fuel_rate_kg_s, w_full, engine.torque_grid_n_m, w_e, np.clip(t_e, 0.0, None)
@@ -189,16 +213,23 @@ def build_power_split_tables(
 
     n_s = len(s_grid)
     out = np.empty((n_s, n_power, n_speed))
+    w_out = np.empty((n_s, n_power, n_speed))
+    w_ev_line = np.clip(np.interp(p_grid, line_p, line_w)[:, None], w_lo[None, :], w_hi[None, :])
     for i, s in enumerate(s_grid):
         cost = np.where(ok, fuel[None] + s * p_batt / lhv, np.inf)
         j = np.argmin(cost, axis=2)
         c_best = np.take_along_axis(cost, j[..., None], axis=2)[..., 0]
         c_ev = np.where(ok_ev, s * p_ev / lhv, np.inf)
         choice = np.where(np.isfinite(c_best), p_cand[j], p_e_max)
-        out[i] = np.where(np.isfinite(c_ev) & (c_ev <= c_best), 0.0, choice)
+        w_choice = np.where(np.isfinite(c_best), np.take_along_axis(w_e[None], j[..., None], 2)[..., 0], w_hi[None, :])
+        ev = np.isfinite(c_ev) & (c_ev <= c_best)
+        out[i] = np.where(ev, 0.0, choice)
+        # electric drive keeps the speed the line gives the wheel power (what a start aims at)
+        w_out[i] = np.where(ev, w_ev_line, w_choice)
     # at rest no wheel power is possible: the first speed takes the next one's choice, so a
     # demand that the filter still holds as the car stops does not ask for full power
     out[:, :, 0] = out[:, :, 1]
+    w_out[:, :, 0] = w_out[:, :, 1]
 
     # --- the full accelerator: engine at full load within the carrier window, MG1 reacting,
     # MG2 at its envelope within what the battery and MG1's generation give it
@@ -211,10 +242,6 @@ def build_power_split_tables(
     t_mg2_bat = 0.9 * (battery_discharge_w - accessory_w + 0.9 * p_gen) / np.maximum(w_m2, 1.0)
     t_ring_max = (b / a) * t_c_top + g * np.minimum(t_mg2_env, t_mg2_bat)
     max_wheel = planetary.final_drive_ratio * eta_fd * t_ring_max
-    # the smallest power the engine runs at when it must run (min-on time, low SOC): where the
-    # line first reaches 90 % of its best efficiency
-    good = line_eff >= 0.9 * np.max(line_eff)
-    min_power = float(line_p[np.argmax(good)])
     return PowerSplitTables(
         line_power_grid_w=line_p,
         line_speed_rad_s=line_w,
@@ -223,5 +250,6 @@ def build_power_split_tables(
         wheel_power_grid_w=p_grid,
         speed_grid_m_s=v_grid,
         engine_power_w=out,
+        engine_speed_rad_s=w_out,
         max_wheel_torque_n_m=max_wheel,
     )

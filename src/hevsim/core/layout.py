@@ -242,7 +242,8 @@ T_MG1_MAX_MOTOR = 25  # [speed] [N m]
 T_MG1_MAX_GEN = 26  # [speed] [N m], positive magnitude
 T_SPLIT_ENGINE_POWER = 27  # [s x wheel power, vehicle speed] ECMS engine power, 0 = off [W]
 T_SPLIT_LINE_SPEED = 28  # [engine power] best-efficiency engine speed [rad/s]
-N_TABLES = 29
+T_SPLIT_ENGINE_SPEED = 29  # [s x wheel power, vehicle speed] ECMS engine speed [rad/s]
+N_TABLES = 30
 N_PARAMS = P_TABLES + 3 * N_TABLES
 
 # --- supervisory-controller state (8 ms) and local-controller state (1 kHz) ---

@@ -1,0 +1,254 @@
+"""The power-split hybrid (architecture ``power_split``, vehicle ``prius``): the planetary
+gear set's kinematics and torque balance, the lever's dynamics, the energy audit, the speed
+trace on the four test cycles, engine starts, electric drive, the machines' limits,
+regeneration, the SOC correction, and bad inputs (issue 14)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hevsim
+from hevsim import load_vehicle
+from hevsim.components.planetary import (
+    carrier_speed_window_rad_s,
+    carrier_torque_split_n_m,
+    sun_speed_rad_s,
+)
+from hevsim.components.planetary_kernels import (
+    P_LEVER_A,
+    P_LEVER_B,
+    P_RING_K,
+    P_SUN_INERTIA,
+    lever_dynamics,
+)
+from hevsim.core import layout as L
+from hevsim.cycles import DriveCycle
+from hevsim.errors import VehicleFileError
+from hevsim.sim.config import SimulationConfig
+from hevsim.sim.pack import pack
+from hevsim.sim.simulate import simulate
+from hevsim.units import RAD_S_PER_RPM
+
+VEHICLE = "prius"
+UNCORRECTED = SimulationConfig(soc_correction="none", on_trace_miss="ignore")
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle(VEHICLE)
+
+
+@pytest.fixture(scope="module")
+def packed(vehicle):
+    return pack(vehicle, hevsim.load_cycle("udds"), SimulationConfig())
+
+
+@pytest.fixture(scope="module")
+def ftp75(vehicle):
+    return simulate(vehicle, "ftp75", UNCORRECTED)
+
+
+# ------------------------------------------------------------------ planetary gear set
+
+
+def test_willis_equation_on_the_prius_gear_set():
+    """S 30, R 78: carrier at 1000 rpm with the ring held turns the sun at 3600 rpm; the
+    engine held (carrier 0) turns the sun backwards at R/S = 2.6 times the ring; all three
+    together at the same speed."""
+    s, r = 30, 78
+    np.testing.assert_allclose(sun_speed_rad_s(1000.0, 0.0, s, r), 3600.0)
+    np.testing.assert_allclose(sun_speed_rad_s(0.0, 1000.0, s, r), -2600.0)
+    np.testing.assert_allclose(sun_speed_rad_s(500.0, 500.0, s, r), 500.0)
+    w_c, w_r = 312.0, 177.0
+    w_s = sun_speed_rad_s(w_c, w_r, s, r)
+    np.testing.assert_allclose(w_s * s + w_r * r, w_c * (s + r), rtol=1e-12)
+
+
+def test_carrier_torque_splits_in_the_tooth_ratio():
+    t_s, t_r = carrier_torque_split_n_m(108.0, 30, 78)
+    np.testing.assert_allclose((t_s, t_r), (30.0, 78.0), rtol=1e-12)
+    # power balance at steady state without loss: T_c w_c = T_s w_s + T_r w_r
+    w_c, w_r = 250.0, 190.0
+    w_s = sun_speed_rad_s(w_c, w_r, 30, 78)
+    np.testing.assert_allclose(108.0 * w_c, t_s * w_s + t_r * w_r, rtol=1e-12)
+
+
+def test_mg1_speed_limit_sets_the_engine_speed_window():
+    """At a ring speed where the held carrier would overspeed MG1, the engine must turn."""
+    w_max = 10000.0 * RAD_S_PER_RPM
+    lo, hi = carrier_speed_window_rad_s(0.0, w_max, 30, 78)
+    np.testing.assert_allclose((lo, hi), (-w_max * 30 / 108, w_max * 30 / 108))
+    w_r = 1.2 * w_max * 30 / 78  # sun at -1.2 w_max with the carrier held
+    lo, _ = carrier_speed_window_rad_s(w_r, w_max, 30, 78)
+    assert lo > 0.0
+    np.testing.assert_allclose(sun_speed_rad_s(lo, w_r, 30, 78), -w_max, rtol=1e-12)
+
+
+def _lever(packed, w_c, v, t_carrier, t_mg1, t_ring, f_res):
+    x = packed.x0.copy()
+    x[L.X_INPUT_SPEED] = w_c
+    x[L.X_VEHICLE_SPEED] = v
+    dx = np.zeros(L.N_STATES)
+    lever_dynamics(x, packed.p, dx, t_carrier, t_mg1, t_ring, f_res)
+    return dx[L.X_INPUT_SPEED], dx[L.X_VEHICLE_SPEED]
+
+
+def test_compiled_lever_is_at_rest_under_the_steady_torque_balance(packed):
+    """T_mg1 = -T_c S/(S+R) holds the carrier; the ring's share T_c R/(S+R) balances a road
+    load of k T_c R/(S+R): neither body accelerates."""
+    p = packed.p
+    a, b, k = p[P_LEVER_A], p[P_LEVER_B], p[P_RING_K]
+    t_c = 100.0
+    t_s, t_r = carrier_torque_split_n_m(t_c, 30, 78)
+    np.testing.assert_allclose(b / a * t_c, t_r, rtol=1e-12)
+    dw, dv = _lever(packed, 200.0, 15.0, t_c, -t_s, 0.0, k * t_r)
+    assert abs(dw) < 1e-9 and abs(dv) < 1e-9
+    # more MG1 torque speeds the engine up and pulls the car back
+    dw, dv = _lever(packed, 200.0, 15.0, t_c, -t_s + 5.0, 0.0, k * t_r)
+    assert dw > 0.0 and dv < 0.0
+
+
+def test_lever_power_goes_into_kinetic_energy(packed):
+    """Sum of the torques' powers = d/dt (1/2 J_c w_c^2 + 1/2 J_s w_s^2 + 1/2 M v^2)."""
+    p = packed.p
+    a, b, k, j_s = p[P_LEVER_A], p[P_LEVER_B], p[P_RING_K], p[P_SUN_INERTIA]
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        w_c, v = rng.uniform(1.0, 400.0), rng.uniform(0.0, 40.0)
+        t_c, t_mg1, t_ring, f = rng.uniform(-100, 150), rng.uniform(-50, 50), rng.uniform(
+            -400, 400
+        ), rng.uniform(-500, 2000)
+        dw, dv = _lever(packed, w_c, v, t_c, t_mg1, t_ring, f)
+        w_r = k * v
+        w_s = a * w_c - b * w_r
+        power = t_c * w_c + t_mg1 * w_s + t_ring * w_r - f * v
+        dw_s = a * dw - b * k * dv
+        d_ke = p[L.P_INPUT_INERTIA] * w_c * dw + j_s * w_s * dw_s + p[L.P_EQUIVALENT_MASS] * v * dv
+        np.testing.assert_allclose(power, d_ke, rtol=1e-9, atol=1e-6)
+
+
+def test_one_way_clutch_holds_the_carrier_at_rest(packed):
+    """At rest, a torque that would turn the carrier backwards moves the vehicle only."""
+    dw, dv = _lever(packed, 0.0, 10.0, 0.0, -20.0, 0.0, 0.0)
+    assert dw == 0.0 and dv > 0.0
+
+
+# ------------------------------------------------------------------ whole runs
+
+
+def test_ftp75_audit_closes_and_the_trace_is_followed(ftp75):
+    s, a = ftp75.summary, ftp75.audit
+    assert abs(s["audit_residual_fraction"]) < 1e-6
+    assert s["speed_error_peak_km_h"] < s["trace_tolerance_km_h"]
+    assert s["trace_miss_time_s"] == 0.0
+    for term in ("mg1_loss_j", "isa_loss_j", "planetary_loss_j", "final_drive_loss_j"):
+        assert a[term] > 0.0, term
+
+
+@pytest.mark.parametrize("cycle", ["hwfet", "wltc3b", "us06"])
+def test_trace_within_the_driver_tolerance(vehicle, cycle):
+    r = simulate(vehicle, cycle, UNCORRECTED)
+    s = r.summary
+    assert abs(s["audit_residual_fraction"]) < 1e-6
+    assert s["speed_error_peak_km_h"] < s["trace_tolerance_km_h"], s["speed_error_peak_time_s"]
+
+
+def test_engine_starts_and_stops_are_counted(ftp75):
+    s = ftp75.summary
+    fuel_on = ftp75.data["fuel_on"]
+    rises = int(np.sum(np.diff(fuel_on) > 0.5))
+    assert s["engine_starts"] >= 10
+    assert abs(s["engine_starts"] - s["engine_stops"]) <= 1
+    # every start the SCU counts turns the fuel on (the ECU's log), and none is missed
+    assert abs(rises - s["engine_starts"]) <= 2
+    assert s["engine_starts_per_km"] < 15.0
+
+
+def test_electric_drive_at_low_speed(ftp75):
+    """Below 25 km/h with the accelerator pressed the car drives mostly on MG2, the engine
+    stopped (carrier at rest, MG1 spinning backwards)."""
+    d = ftp75.data
+    low = (d["vehicle_speed_m_s"] < 25 / 3.6) & (d["accelerator_pedal"] > 0.0)
+    electric = low & (d["fuel_on"] < 0.5) & (d["engine_speed_rad_s"] < 1.0)
+    assert electric.sum() > 0.5 * low.sum()
+    assert np.all(d["mg1_speed_rad_s"][electric] <= 1e-6)
+    assert np.all(d["isa_torque_n_m"][electric & (d["vehicle_speed_m_s"] > 1.0)] > 0.0)
+
+
+def test_machines_and_engine_within_their_limits(ftp75, vehicle):
+    d = ftp75.data
+    w1_max = vehicle.mg1.max_speed_rpm * RAD_S_PER_RPM
+    w2_max = vehicle.mg2.max_speed_rpm * RAD_S_PER_RPM
+    assert np.abs(d["mg1_speed_rad_s"]).max() <= w1_max
+    assert d["mg2_speed_rad_s"].max() <= w2_max
+    assert np.abs(d["mg1_torque_n_m"]).max() <= vehicle.mg1.max_torque_n_m * 1.001
+    assert np.abs(d["isa_torque_n_m"]).max() <= vehicle.mg2.max_torque_n_m * 1.001
+    assert d["engine_speed_rad_s"].max() <= vehicle.engine.max_speed_rpm * RAD_S_PER_RPM * 1.02
+    assert d["engine_speed_rad_s"].min() >= 0.0
+    soc = d["soc"]
+    assert vehicle.battery.soc_min < soc.min() and soc.max() < vehicle.battery.soc_max
+
+
+def test_regeneration_recovers_braking_energy(ftp75):
+    a = ftp75.audit
+    assert a["regenerated_j"] > 0.0
+    # MG2 takes most of the braking; the friction brakes the rest (below 5 km/h, beyond MG2)
+    assert a["brakes_j"] < 0.5 * a["regenerated_j"]
+    regen = ftp75.data["mode"] == L.MODE_REGEN
+    assert np.all(ftp75.data["isa_torque_n_m"][regen & (ftp75.data["brake_pedal"] > 0.2)] < 0.0)
+
+
+def test_soc_corrected_fuel_economy(vehicle):
+    s = simulate(vehicle, "hwfet", SimulationConfig(on_trace_miss="ignore")).summary
+    assert np.isfinite(s["fuel_economy_corrected_km_per_l"])
+    assert s["soc_correction_residual_kg"] < 1e-3
+    # more net battery energy drawn means less fuel: the slope is negative
+    assert s["soc_correction_slope_kg_per_mj"] < 0.0
+    assert 15.0 < s["fuel_economy_corrected_km_per_l"] < 45.0
+
+
+def test_better_than_a_conventional_car_of_the_same_mass_and_road_load(vehicle, ftp75):
+    """Sanity: the cx5_at's automatic driveline and 2.5 L engine, given the Prius's mass and
+    road load, burn far more on the FTP-75 (the hybrid's regeneration, engine-off and
+    operating-line gains)."""
+    body = vehicle.body
+    conventional = load_vehicle("cx5_at").with_updates(
+        {
+            "body.test_mass_kg": vehicle.test_mass_kg,
+            "body.rolling_resistance_coefficient": body.rolling_resistance_coefficient,
+            "body.drag_coefficient": body.drag_coefficient,
+            "body.frontal_area_m2": body.frontal_area_m2,
+        }
+    )
+    conv = simulate(conventional, "ftp75", UNCORRECTED).summary
+    hybrid = ftp75.summary
+    assert hybrid["fuel_economy_km_per_l"] > 1.4 * conv["fuel_economy_km_per_l"]
+
+
+def test_standing_still_with_the_engine_stopped_burns_nothing(vehicle):
+    cycle = DriveCycle(np.array([0.0, 30.0]), np.zeros(2), name="stand", source="test")
+    r = simulate(vehicle, cycle, UNCORRECTED)
+    assert r.summary["fuel_kg"] == 0.0
+    assert r.summary["engine_starts"] == 0.0
+    assert r.summary["distance_km"] < 1e-3
+
+
+# ------------------------------------------------------------------ bad inputs
+
+
+def test_ring_sun_ratio_not_above_one_is_refused(vehicle):
+    with pytest.raises(VehicleFileError, match=r"planetary.*ring_teeth \(30\) must exceed"):
+        vehicle.with_updates({"planetary.ring_teeth": 30})
+
+
+def test_missing_power_split_tables_are_named(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('name = "bad"\n[powertrain]\narchitecture = "power_split"\n[engine]\n')
+    with pytest.raises(VehicleFileError, match=r"\[planetary\].*\[mg1\].*\[mg2\]"):
+        load_vehicle(path)
+
+
+def test_soc_target_outside_the_battery_window_is_refused(vehicle):
+    with pytest.raises(VehicleFileError, match="split_supervisor.soc_target"):
+        vehicle.with_updates({"split_supervisor.soc_target": 0.95})
