@@ -126,6 +126,10 @@ MG1_SPEED_MARGIN = 0.95
 #: the engine stops once the accelerator has been released this long (a lift of the foot
 #: while cruising does not stop it; braking does at once) [s]
 OVERRUN_STOP_S = 1.5
+#: share of the battery's discharge power the ECMS plans with; the rest is left to MG2's
+#: controller for what the filtered demand and the engine's speed ramp do not foresee
+#: (hard accelerations: without it US06 misses the trace by 5 km/h)
+TABLE_BATTERY_SHARE = 0.5
 #: bound of the speed loop's integral [N m]
 SPEED_I_MAX = 60.0
 
@@ -399,7 +403,7 @@ def strategy_tables(engine, mg1, mg2, planetary, battery, wheel_radius_m, access
         maps.isa_map(mg2),
         planetary,
         wheel_radius_m=wheel_radius_m,
-        battery_discharge_w=p_dis,
+        battery_discharge_w=TABLE_BATTERY_SHARE * p_dis,
         battery_charge_w=p_chg,
         accessory_w=accessory_w,
         ev_max_speed_m_s=ev_max_m_s,
