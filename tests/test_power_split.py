@@ -273,3 +273,42 @@ def test_missing_power_split_tables_are_named(tmp_path):
 def test_soc_target_outside_the_battery_window_is_refused(vehicle):
     with pytest.raises(VehicleFileError, match="split_supervisor.soc_target"):
         vehicle.with_updates({"split_supervisor.soc_target": 0.95})
+
+
+# ------------------------------------------------------------------ faces
+
+
+SHORT_CSV = "time_s,speed_km_h\n0,0\n5,0\n20,50\n35,50\n50,0\n60,0\n"
+
+
+def test_a_tiny_sweep_of_the_final_drive_reports_engine_starts(tmp_path):
+    from hevsim.sweeps import run_sweep
+
+    (tmp_path / "short60.csv").write_text(SHORT_CSV)
+    spec_path = tmp_path / "sweep.toml"
+    spec_path.write_text(
+        'name = "ps_fd"\nvehicle = "prius"\ncycles = ["short60.csv"]\nmethod = "list"\n'
+        'outputs = ["fuel_l_per_100km", "engine_starts"]\n\n[parameters]\n'
+        '"planetary.final_drive_ratio" = { values = [2.834, 3.218] }\n'
+    )
+    table = run_sweep(spec_path, tmp_path / "out", workers=1, progress=False).table
+    assert list(table["status"]) == ["ok", "ok"]
+    fuel = list(table["fuel_l_per_100km"])
+    assert fuel[0] != fuel[1]
+    assert all(table["engine_starts"] >= 1)
+
+
+def test_cli_run_and_compare(tmp_path):
+    from typer.testing import CliRunner
+
+    from hevsim.cli import app
+
+    csv = tmp_path / "short60.csv"
+    csv.write_text(SHORT_CSV)
+    runner = CliRunner()
+    out = runner.invoke(app, ["run", "--vehicle", VEHICLE, "--cycle", str(csv), "--plot", str(tmp_path)])
+    assert out.exit_code == 0, out.output
+    assert (tmp_path / f"{VEHICLE}_short60_lever.png").is_file()
+    out = runner.invoke(app, ["compare", VEHICLE, "cx5_at", "--cycle", str(csv)])
+    assert out.exit_code == 0, out.output
+    assert VEHICLE in out.output and "cx5_at" in out.output

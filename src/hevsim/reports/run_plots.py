@@ -335,6 +335,30 @@ def _plot_gear(result: Result, path: Path) -> Path:
     return save_figure(fig, path, dpi=_DPI)
 
 
+def _plot_lever(result: Result, path: Path) -> Path:
+    """Speeds of the power-split's three shafts (engine on the carrier, MG1 on the sun, MG2
+    on the ring) [rpm] and both machines' torques [N m]."""
+    d = result.data
+    t = d["time_s"]
+    fig = new_figure(10.0, 6.0)
+    ax_w, ax_t = fig.subplots(2, 1, sharex=True, height_ratios=(1.5, 1.0))
+    rpm = 30.0 / np.pi
+    ax_w.plot(t, rpm * d["engine_speed_rad_s"], color="tab:red", lw=0.9, label="engine (carrier)")
+    ax_w.plot(t, rpm * d["mg1_speed_rad_s"], color="tab:blue", lw=0.9, label="MG1 (sun)")
+    ax_w.plot(t, rpm * d["mg2_speed_rad_s"], color="tab:green", lw=0.9, label="MG2")
+    ax_w.set_ylabel("speed [rpm]")
+    starts = result.summary.get("engine_starts", float("nan"))
+    ax_w.set_title(_title(result, f"Power-split lever ({starts:.0f} engine starts)"))
+    ax_t.plot(t, d["mg1_torque_n_m"], color="tab:blue", lw=0.9, label="MG1 torque")
+    ax_t.plot(t, d["isa_torque_n_m"], color="tab:green", lw=0.9, label="MG2 torque")
+    ax_t.set_ylabel("torque [N m]")
+    for ax in (ax_w, ax_t):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    _finish_time_axis(ax_t, t)
+    return save_figure(fig, path, dpi=_DPI)
+
+
 def _soc_varies(result: Result) -> bool:
     soc = result.data.get("soc")
     if soc is None:
@@ -400,7 +424,8 @@ def plot_run(result: Result, out_dir: str | os.PathLike, prefix: str | None = No
         - ``{prefix}_engine.png``: engine speed and its target [rpm], engine (and ISA) torque
           [N·m], fuel rate [g/s] with fuel-cut spans shaded;
         - ``{prefix}_ratio.png``: IVT ratio and its command [-], clutch engagement and lock [-]
-          (``{prefix}_gear.png`` instead for a stepped automatic: engaged gear and lock-up);
+          (``{prefix}_gear.png`` instead for a stepped automatic: engaged gear and lock-up;
+          ``{prefix}_lever.png`` for a power-split: the three shafts' speeds, MG1 and MG2 torque);
         - ``{prefix}_operating_points.png``: the fuelled operating points over the engine's BSFC
           map (Fig. 4), binned, marker size and colour the time [s] spent in each bin
           (:func:`operating_point_weights`);
@@ -432,6 +457,8 @@ def plot_run(result: Result, out_dir: str | os.PathLike, prefix: str | None = No
         ]
         if "gear" in result.data:  # a stepped gearbox: its gear instead of the IVT ratio
             written.append(_plot_gear(result, out / f"{prefix}_gear.png"))
+        elif "mg1_speed_rad_s" in result.data:  # a power-split: its lever instead
+            written.append(_plot_lever(result, out / f"{prefix}_lever.png"))
         else:
             written.append(_plot_ratio(result, out / f"{prefix}_ratio.png"))
         speed, torque, seconds = operating_point_weights(result)

@@ -139,6 +139,11 @@ SUMMARY_KEYS = frozenset(
         # stepped automatics
         "gear_shifts",
         "shifts_per_km",
+        # power-split hybrids
+        "engine_starts",
+        "engine_starts_per_km",
+        "mg1_limited_steps",
+        "mg2_limited_steps",
         # the driver (issue 13): pedal changes, braking against the powertrain
         "accelerator_to_brake_switches",
         "brake_energy_while_driving_j",
