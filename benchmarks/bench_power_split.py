@@ -98,7 +98,7 @@ def road_load_fit(epa: dict, air_density_kg_m3: float = 1.2) -> dict[str, float]
     """C_rr and C_d A of ``f0 + f2 v^2`` fitted to the EPA's A + B v + C v^2, 0-130 km/h."""
     v = np.linspace(0.0, 130.0 / 3.6, 131)
     vm = v / MPH_M_S
-    force = (epa["coef_a_lbf"] + epa["coef_b_lbf_mph"] * vm + epa["coef_c_lbf_mph2"] * vm**2)
+    force = epa["coef_a_lbf"] + epa["coef_b_lbf_mph"] * vm + epa["coef_c_lbf_mph2"] * vm**2
     force = force * LBF_N
     x = np.column_stack([np.ones_like(v), v**2])
     (f0, f2), *_ = np.linalg.lstsq(x, force, rcond=None)
@@ -164,7 +164,8 @@ def main() -> None:
     print(f"\n{'cycle':14s} {'hevsim':>8s} {'EPA':>8s} {'FASTSim':>8s}   mpg (US), unadjusted")
     for name, (ours, measured, fs) in table.items():
         fs_s = f"{fs:8.1f}" if fs else "       -"
-        print(f"{name:14s} {ours:8.1f} {measured:8.1f} {fs_s}   ({100 * (ours / measured - 1):+.0f} % vs EPA)")
+        gap = 100 * (ours / measured - 1)
+        print(f"{name:14s} {ours:8.1f} {measured:8.1f} {fs_s}   ({gap:+.0f} % vs EPA)")
     print(f"warm FTP-75 wall time: {runs['warm_ftp75_wall_s']:.2f} s")
 
 

@@ -116,9 +116,12 @@ def test_lever_power_goes_into_kinetic_energy(packed):
     rng = np.random.default_rng(7)
     for _ in range(20):
         w_c, v = rng.uniform(1.0, 400.0), rng.uniform(0.0, 40.0)
-        t_c, t_mg1, t_ring, f = rng.uniform(-100, 150), rng.uniform(-50, 50), rng.uniform(
-            -400, 400
-        ), rng.uniform(-500, 2000)
+        t_c, t_mg1, t_ring, f = (
+            rng.uniform(-100, 150),
+            rng.uniform(-50, 50),
+            rng.uniform(-400, 400),
+            rng.uniform(-500, 2000),
+        )
         dw, dv = _lever(packed, w_c, v, t_c, t_mg1, t_ring, f)
         w_r = k * v
         w_s = a * w_c - b * w_r
@@ -155,7 +158,11 @@ US06_MISS = (
 
 @pytest.mark.parametrize(
     "cycle",
-    ["hwfet", "wltc3b", pytest.param("us06", marks=pytest.mark.xfail(strict=True, reason=US06_MISS))],
+    [
+        "hwfet",
+        "wltc3b",
+        pytest.param("us06", marks=pytest.mark.xfail(strict=True, reason=US06_MISS)),
+    ],
 )
 def test_trace_within_the_driver_tolerance(vehicle, cycle):
     r = simulate(vehicle, cycle, UNCORRECTED)
@@ -306,7 +313,9 @@ def test_cli_run_and_compare(tmp_path):
     csv = tmp_path / "short60.csv"
     csv.write_text(SHORT_CSV)
     runner = CliRunner()
-    out = runner.invoke(app, ["run", "--vehicle", VEHICLE, "--cycle", str(csv), "--plot", str(tmp_path)])
+    out = runner.invoke(
+        app, ["run", "--vehicle", VEHICLE, "--cycle", str(csv), "--plot", str(tmp_path)]
+    )
     assert out.exit_code == 0, out.output
     assert (tmp_path / f"{VEHICLE}_short60_lever.png").is_file()
     out = runner.invoke(app, ["compare", VEHICLE, "cx5_at", "--cycle", str(csv)])

@@ -41,6 +41,8 @@ from ..components.ivt_kernels import ivt_loss_at, tcu_step
 from ..controllers.driver_kernels import driver_step
 from ..controllers.supervisor_kernels import (
     driver_demand,
+    ecms_factor_index,
+    ecms_lookup,
     filter_demand,
     fuel_cut_allowed,
     leading_ratio,
@@ -50,7 +52,7 @@ from ..controllers.supervisor_kernels import (
 from ..controllers.tables import build_ecms_tables
 from ..core import layout as L
 from ..core.assemble import template
-from ..core.interp import clip, lookup2, lookup_sliced
+from ..core.interp import clip, lookup2
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
@@ -100,26 +102,10 @@ def derivatives(x, u, p, tab, dx, aux):
 def ecms_split(cs, p, tab, p_f, v, soc):
     """ECMS: engine speed [rad/s], ISA torque [N m] and whether the ISA alone drives, from the
     tables at the filtered wheel power, the speed and ``s = s0 + K (SOC_target - SOC)``."""
-    s_factor = clip(
-        p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
-        p[L.P_ECMS_S_MIN],
-        p[L.P_ECMS_S_MAX],
-    )
-    cs[L.C_ECMS_S] = s_factor
-    s_index = (s_factor - p[L.P_ECMS_SG0]) * p[L.P_ECMS_INV_DS]
-    n_rows = int(p[L.P_ECMS_NP])
-    w_opt = lookup_sliced(
-        tab, p, L.T_ECMS_SPEED, n_rows, s_index,
-        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
-    )  # fmt: skip
-    t_isa_opt = lookup_sliced(
-        tab, p, L.T_ECMS_ISA, n_rows, s_index,
-        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
-    )  # fmt: skip
-    electric = lookup_sliced(
-        tab, p, L.T_ECMS_FUEL_CUT, n_rows, s_index,
-        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
-    )  # fmt: skip
+    s_index = ecms_factor_index(cs, p, soc)
+    w_opt = ecms_lookup(tab, p, L.T_ECMS_SPEED, s_index, p_f, v)
+    t_isa_opt = ecms_lookup(tab, p, L.T_ECMS_ISA, s_index, p_f, v)
+    electric = ecms_lookup(tab, p, L.T_ECMS_FUEL_CUT, s_index, p_f, v)
     return w_opt, t_isa_opt, electric
 
 

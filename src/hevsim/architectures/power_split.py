@@ -14,9 +14,11 @@ Supervisory controller (ours, 8 ms):
   tabulated before the run gives, for the filtered wheel power, the vehicle speed and the
   equivalence factor ``s = s0 + K (SOC_target - SOC)``, the engine power (0: electric drive)
   and its speed: the best-efficiency line's, unless another speed in the window MG1's speed
-  limit allows costs less with both machines' losses counted (``power_split_tables``). Above the electric-drive speed limit, where
-  MG1 would overspeed with the carrier held, or below a SOC floor the engine runs. It runs at
-  least ``engine_min_on_s`` once started and stays stopped ``engine_min_off_s``.
+  limit allows costs less with both machines' losses counted (``power_split_tables``). Above
+  the electric-drive speed limit (where also MG1 would overspeed with the carrier held) the
+  table has no electric drive; below a SOC floor the engine runs. In traction it runs at least
+  ``engine_min_on_s`` once started and stays stopped ``engine_min_off_s``; it stops at once
+  on braking and after OVERRUN_STOP_S with the accelerator released.
 * **MG1** (1 kHz) holds the engine at its speed target through the sun: a PI loop on the
   carrier speed with the engine's torque reacted as feed-forward (``T_mg1 = -T_c S/(S+R)`` at
   steady state); it cranks the engine to its start speed.
@@ -35,7 +37,7 @@ from ..components import maps
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
-from ..components.battery_kernels import battery_flows, battery_power_limits, pack_battery
+from ..components.battery_kernels import battery_flows, battery_power_limits
 from ..components.body import equivalent_mass_kg
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
 from ..components.body_kernels import STATES as BODY_STATES
@@ -85,21 +87,24 @@ from ..components.planetary_kernels import (
     sun_speed,
 )
 from ..components.planetary_kernels import STATES as PLANETARY_STATES
-from ..controllers.driver_kernels import driver_step, pack_driver
+from ..controllers.driver_kernels import driver_step
 from ..controllers.power_split_tables import build_power_split_tables
 from ..controllers.supervisor_kernels import (
     driver_demand,
+    ecms_factor_index,
+    ecms_lookup,
     filter_demand,
     rate_limited_target,
     write_requests,
 )
 from ..core import layout as L
-from ..core.interp import clip, lookup1, lookup_sliced
+from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
 from .fuel import battery_summary, fuel_summary
-from .ivt_driveline import engine_on_shaft, pack_engine_of
+from .ivt_driveline import engine_on_shaft, pack_driver_of, pack_engine_of
+from .p1_ivt import pack_battery_of
 
 #: the supervisor's parameter slots (P_ARCH + 0..12 are the lever's)
 P_EV_MAX_SPEED = L.P_ARCH + 13  # [m/s]
@@ -183,22 +188,9 @@ def derivatives(x, u, p, tab, dx, aux):
 @inline_kernel
 def ecms_engine_power(cs, p, tab, p_f, v, soc):
     """The tabulated ECMS choice: engine power [W] (0: electric drive) and speed [rad/s]."""
-    s_factor = clip(
-        p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
-        p[L.P_ECMS_S_MIN],
-        p[L.P_ECMS_S_MAX],
-    )
-    cs[L.C_ECMS_S] = s_factor
-    s_index = (s_factor - p[L.P_ECMS_SG0]) * p[L.P_ECMS_INV_DS]
-    n_rows = int(p[L.P_ECMS_NP])
-    p_e = lookup_sliced(
-        tab, p, L.T_SPLIT_ENGINE_POWER, n_rows, s_index,
-        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
-    )  # fmt: skip
-    w_e = lookup_sliced(
-        tab, p, L.T_SPLIT_ENGINE_SPEED, n_rows, s_index,
-        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_f, v,
-    )  # fmt: skip
+    s_index = ecms_factor_index(cs, p, soc)
+    p_e = ecms_lookup(tab, p, L.T_SPLIT_ENGINE_POWER, s_index, p_f, v)
+    w_e = ecms_lookup(tab, p, L.T_SPLIT_ENGINE_SPEED, s_index, p_f, v)
     return p_e, w_e
 
 
@@ -392,11 +384,9 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def strategy_tables(engine, mg1, mg2, planetary, battery, wheel_radius_m, accessory_w, ev_max_m_s):
+def strategy_tables(engine, mg1, mg2, planetary, battery, wheel_radius_m, accessory_w, sup):
     """The strategy's tables (cached), with the battery's power limits at the SOC target."""
-    tables_b = maps.battery_tables(battery)
-    soc = 0.6 if battery.soc_min < 0.6 < battery.soc_max else battery.initial_soc
-    p_dis, p_chg = _battery_limits(tables_b, soc)
+    p_dis, p_chg = _battery_limits(maps.battery_tables(battery), sup.soc_target)
     return build_power_split_tables(
         maps.engine_map(engine),
         maps.isa_map(mg1),
@@ -406,7 +396,7 @@ def strategy_tables(engine, mg1, mg2, planetary, battery, wheel_radius_m, access
         battery_discharge_w=TABLE_BATTERY_SHARE * p_dis,
         battery_charge_w=p_chg,
         accessory_w=accessory_w,
-        ev_max_speed_m_s=ev_max_m_s,
+        ev_max_speed_m_s=sup.ev_max_speed_km_h / 3.6,
     )
 
 
@@ -451,19 +441,6 @@ def pack_body_of(vehicle, packing) -> None:
     )
 
 
-def pack_battery_of(vehicle, packing) -> None:
-    """The battery, and the electrical accessory on it."""
-    tables_b = maps.battery_tables(vehicle.battery)
-    packing.maps["battery_tables"] = tables_b
-    pack_battery(tables_b, packing.p, packing.tables)
-    packing.p[L.P_ACCESSORY_ELEC_POWER] = vehicle.accessory.battery_power_w
-
-
-def pack_driver_of(vehicle, packing) -> None:
-    """The PID driver (paper Table 6)."""
-    pack_driver(vehicle.driver, packing.p)
-
-
 def pack_supervisor_of(vehicle, packing) -> None:
     """The strategy's settings and tables."""
     sup = vehicle.split_supervisor
@@ -477,7 +454,7 @@ def pack_supervisor_of(vehicle, packing) -> None:
         vehicle.battery,
         vehicle.body.wheel_radius_m,
         vehicle.accessory.battery_power_w,
-        sup.ev_max_speed_km_h / 3.6,
+        sup,
     )
     packing.maps["split_tables"] = tables
     p[L.P_SOC_TARGET] = sup.soc_target

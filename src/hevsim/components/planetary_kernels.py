@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import layout as L
-from ..core.interp import clip, lookup1, lookup2
+from ..core.interp import lookup1, lookup2
 from ..core.jit import inline_kernel, kernel
 from .grids import grid_descriptor
 
@@ -150,5 +150,3 @@ def pack_planetary(planetary, mg1_params, mg1_map, p: np.ndarray, tables: dict, 
     tables[L.T_MG1_LOSS] = mg1_map.loss_power_w
     tables[L.T_MG1_MAX_MOTOR] = mg1_map.max_torque_motoring_n_m
     tables[L.T_MG1_MAX_GEN] = mg1_map.max_torque_generating_n_m
-
-

@@ -137,7 +137,8 @@ def build_power_split_tables(
     line_p = np.linspace(0.0, p_e_max, 61)
     line_w = best_efficiency_line(engine, line_p)
     line_eff = line_p / np.maximum(
-        lhv * uniform_interp2(
+        lhv
+        * uniform_interp2(
             engine.fuel_rate_kg_s, w_full, engine.torque_grid_n_m, line_w, line_p / line_w
         ),
         1e-12,
@@ -221,7 +222,11 @@ def build_power_split_tables(
         c_best = np.take_along_axis(cost, j[..., None], axis=2)[..., 0]
         c_ev = np.where(ok_ev, s * p_ev / lhv, np.inf)
         choice = np.where(np.isfinite(c_best), p_cand[j], p_e_max)
-        w_choice = np.where(np.isfinite(c_best), np.take_along_axis(w_e[None], j[..., None], 2)[..., 0], w_hi[None, :])
+        w_choice = np.where(
+            np.isfinite(c_best),
+            np.take_along_axis(w_e[None], j[..., None], 2)[..., 0],
+            w_hi[None, :],
+        )
         ev = np.isfinite(c_ev) & (c_ev <= c_best)
         out[i] = np.where(ev, 0.0, choice)
         # electric drive keeps the speed the line gives the wheel power (what a start aims at)

@@ -9,8 +9,8 @@ import math
 
 from ..components.body_kernels import road_load_force
 from ..core import layout as L
-from ..core.interp import clip, lookup1
-from ..core.jit import kernel
+from ..core.interp import clip, lookup1, lookup_sliced
+from ..core.jit import inline_kernel, kernel
 
 #: overrun lasts this long before the fuel is cut (a dab of the brake does not cut it) [s]
 FUEL_CUT_DELAY_S = 0.5
@@ -90,3 +90,25 @@ def rate_limited_target(cs, p, w_target, dt):
     )
     cs[L.C_TARGET_SPEED] = w_new
     return w_new, (w_new - w_prev) / dt
+
+
+@inline_kernel
+def ecms_factor_index(cs, p, soc):
+    """The equivalence factor ``s = s0 + K (SOC_target - SOC)`` within its grid (kept in
+    ``cs`` for the log) as a fractional index into the ECMS tables' ``s`` slices."""
+    s_factor = clip(
+        p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
+        p[L.P_ECMS_S_MIN],
+        p[L.P_ECMS_S_MAX],
+    )
+    cs[L.C_ECMS_S] = s_factor
+    return (s_factor - p[L.P_ECMS_SG0]) * p[L.P_ECMS_INV_DS]
+
+
+@inline_kernel
+def ecms_lookup(tab, p, table, s_index, p_wheel, v):
+    """An ECMS table ``[s x wheel power, vehicle speed]`` at (s, wheel power, speed)."""
+    return lookup_sliced(
+        tab, p, table, int(p[L.P_ECMS_NP]), s_index,
+        p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP], p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV], p_wheel, v,
+    )  # fmt: skip
