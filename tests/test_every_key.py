@@ -21,7 +21,7 @@ import pytest
 from pydantic import BaseModel
 
 from hevsim import VehicleConfig, load_vehicle
-from hevsim.architectures import ivt_driveline, p1_ivt
+from hevsim.architectures import ivt_driveline, p1_ivt, power_split
 from hevsim.cosim import BuiltinSupervisor
 from hevsim.cycles import DriveCycle
 from hevsim.errors import ConfigurationError, VehicleFileError
@@ -61,6 +61,7 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "hev": [{}, {"supervisor.strategy": "rule_based"}, {"supervisor.idle_stop": False}],
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
+    "prius": [{}],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step
@@ -111,9 +112,14 @@ def _coarse_supervisor_tables():
     at any resolution, and the fine tables cost a second per perturbed engine or IVT. The
     packer's table caches are emptied before and after, so no other test sees a coarse one."""
     fine_scu, fine_ecms = ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables
+    fine_split = power_split.build_power_split_tables
     ivt_driveline.supervisor_tables.cache_clear()
     p1_ivt.ecms_tables.cache_clear()
+    power_split.strategy_tables.cache_clear()
     _reference.cache_clear()
+    power_split.build_power_split_tables = functools.partial(
+        fine_split, n_speed=26, n_power=16, n_engine_power=12, n_engine_speed=4
+    )
     ivt_driveline.build_supervisor_tables = functools.partial(
         fine_scu, n_speed=23, n_power=17, n_engine_speed=40
     )
@@ -124,8 +130,10 @@ def _coarse_supervisor_tables():
         yield
     finally:
         ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables = fine_scu, fine_ecms
+        power_split.build_power_split_tables = fine_split
         ivt_driveline.supervisor_tables.cache_clear()
         p1_ivt.ecms_tables.cache_clear()
+        power_split.strategy_tables.cache_clear()
         _reference.cache_clear()
 
 
