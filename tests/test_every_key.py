@@ -61,7 +61,9 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "hev": [{}, {"supervisor.strategy": "rule_based"}, {"supervisor.idle_stop": False}],
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
-    "prius": [{}],
+    # the power-split's minimum run time acts when the ECMS turns to electric drive while the
+    # accelerator is held: on the walker only with cheap electricity (s0 = 1)
+    "prius": [{}, {"split_supervisor.ecms_equivalence_factor": 1.0}],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step
@@ -77,6 +79,12 @@ HINTS: dict[str, list[Any]] = {
     "battery.soc_max": [0.6],
     "traction_battery.soc_min": [0.9],
     "traction_battery.soc_max": [0.9],
+    # the Prius pack's voltage window is wider than its current limits allow for: narrow it
+    # until it binds (28 modules at about 7.7 V open-circuit)
+    "battery.module_voltage_min_v": [7.3],
+    # the power-split's SOC floor for the engine: put it at the target, which the run crosses
+    "split_supervisor.soc_engine_on": [0.6],
+    "battery.module_voltage_max_v": [7.9],
     # the cell cut-off binds only on a strong draw: put it just under the loaded voltage
     "traction_battery.cell_voltage_min_v": [3.98],
 }
