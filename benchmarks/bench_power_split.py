@@ -10,6 +10,8 @@ wall time of the architecture.
 * **FASTSim 3** (``fastsim==3.1.0``, its ``2016_TOYOTA_Prius_Two.yaml`` with its own SOC
   balancing), run by ``--fastsim-python``; it is a different car file (1635 kg, its own road
   load), so the gap says how two models of the same class of car differ, not which is right.
+* The forward fuel against a backward (quasi-static) calculation on the same maps and tables
+  (``hevsim.architectures.power_split_backward``), both SOC-corrected.
 * The road-load fit of the vehicle file: ``C_rr`` and ``C_d A`` by least squares of
   ``f0 + f2 v^2`` on the EPA's ``A + B v + C v^2`` over 0-130 km/h.
 
@@ -111,8 +113,10 @@ def road_load_fit(epa: dict, air_density_kg_m3: float = 1.2) -> dict[str, float]
 
 def hevsim_runs() -> dict:
     import hevsim
+    from hevsim.architectures.power_split_backward import backward_fuel_corrected_kg
 
     warnings.simplefilter("ignore")
+    vehicle = hevsim.load_vehicle("prius")
     cfg = hevsim.SimulationConfig(on_trace_miss="ignore")
     out = {}
     for cycle in ("udds", "hwfet", "ftp-75", "us06", "wltc3b"):
@@ -126,7 +130,13 @@ def hevsim_runs() -> dict:
             "engine_starts": s["engine_starts"],
             "engine_mean_efficiency": s["engine_mean_efficiency"],
             "audit_residual_fraction": s["audit_residual_fraction"],
+            "fuel_corrected_kg": s["fuel_corrected_kg"],
         }
+        if cycle in ("udds", "hwfet", "ftp-75"):
+            cyc = hevsim.load_cycle(cycle)
+            backward = backward_fuel_corrected_kg(vehicle, cyc.time_s, cyc.speed_m_s)
+            out[cycle]["backward_fuel_corrected_kg"] = backward
+            out[cycle]["forward_over_backward"] = s["fuel_corrected_kg"] / backward
     # warm FTP-75 wall time: compiled code loaded, one run without the SOC correction
     single = hevsim.SimulationConfig(soc_correction="none", on_trace_miss="ignore")
     hevsim.simulate("prius", "ftp-75", single)

@@ -321,3 +321,22 @@ def test_cli_run_and_compare(tmp_path):
     out = runner.invoke(app, ["compare", VEHICLE, "cx5_at", "--cycle", str(csv)])
     assert out.exit_code == 0, out.output
     assert VEHICLE in out.output and "cx5_at" in out.output
+
+
+def test_forward_fuel_agrees_with_a_backward_calculation_on_the_same_maps(vehicle):
+    """The quasi-static calculation (no driver, no lags, no engine starts) on the same maps
+    and tables burns what the forward run burns, SOC-corrected both (measured: FTP-75 0.6 %,
+    HWFET 1.3 %, UDDS 0.1 % apart): the dynamics add little, the gaps to the EPA lie in the
+    maps."""
+    from hevsim.architectures.power_split_backward import backward_fuel_corrected_kg
+
+    cycle = hevsim.load_cycle("hwfet")
+    backward = backward_fuel_corrected_kg(vehicle, cycle.time_s, cycle.speed_m_s)
+    forward = simulate(vehicle, cycle, SimulationConfig(on_trace_miss="ignore")).summary
+    assert forward["fuel_corrected_kg"] == pytest.approx(backward, rel=0.03)
+
+
+def test_the_fast_fidelity_agrees_with_the_full_one(vehicle, ftp75):
+    fast = simulate(vehicle, "ftp75", UNCORRECTED.model_copy(update={"fidelity": "fast"}))
+    assert fast.summary["fuel_kg"] == pytest.approx(ftp75.summary["fuel_kg"], rel=0.01)
+    assert abs(fast.summary["audit_residual_fraction"]) < 1e-5
