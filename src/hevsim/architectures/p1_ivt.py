@@ -25,7 +25,6 @@ from ..components.engine_kernels import (
     full_load_torque,
     motoring_torque,
 )
-from ..components.grids import grid_descriptor
 from ..components.isa_kernels import AUDIT_TERMS as ISA_AUDIT
 from ..components.isa_kernels import LOG_CHANNELS as ISA_LOG
 from ..components.isa_kernels import STATES as ISA_STATES
@@ -49,7 +48,7 @@ from ..controllers.supervisor_kernels import (
     rate_limited_target,
     write_requests,
 )
-from ..controllers.tables import build_ecms_tables
+from ..controllers.tables import build_ecms_tables, pack_ecms_tables
 from ..core import layout as L
 from ..core.assemble import template
 from ..core.interp import clip, lookup2
@@ -370,16 +369,18 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
     p[L.P_ECMS_KP] = sup.ecms_soc_gain
     ecms = ecms_tables(vehicle.engine, vehicle.ivt, vehicle.isa, vehicle.body.wheel_radius_m)
     packing.maps["ecms_tables"] = ecms
-    n_s, n_pw, _ = ecms.engine_speed_rad_s.shape
-    p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP] = grid_descriptor(ecms.wheel_power_grid_w, "ECMS power")
-    p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV] = grid_descriptor(ecms.speed_grid_m_s, "ECMS speed")
-    p[L.P_ECMS_SG0], p[L.P_ECMS_INV_DS] = grid_descriptor(ecms.s_grid, "ECMS factor")
-    p[L.P_ECMS_NP] = n_pw
-    p[L.P_ECMS_S_MIN] = float(ecms.s_grid[0])
-    p[L.P_ECMS_S_MAX] = float(ecms.s_grid[-1])
-    packing.tables[L.T_ECMS_SPEED] = ecms.engine_speed_rad_s.reshape(n_s * n_pw, -1)
-    packing.tables[L.T_ECMS_ISA] = ecms.isa_torque_n_m.reshape(n_s * n_pw, -1)
-    packing.tables[L.T_ECMS_FUEL_CUT] = ecms.fuel_cut.reshape(n_s * n_pw, -1)
+    pack_ecms_tables(
+        p,
+        packing.tables,
+        ecms.s_grid,
+        ecms.wheel_power_grid_w,
+        ecms.speed_grid_m_s,
+        {
+            L.T_ECMS_SPEED: ecms.engine_speed_rad_s,
+            L.T_ECMS_ISA: ecms.isa_torque_n_m,
+            L.T_ECMS_FUEL_CUT: ecms.fuel_cut,
+        },
+    )
 
 
 def _initial_state(vehicle, v0_m_s, initial_soc, packing):

@@ -97,11 +97,13 @@ from ..controllers.supervisor_kernels import (
     rate_limited_target,
     write_requests,
 )
+from ..controllers.tables import pack_ecms_tables
 from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
+from .bev import no_transmission_step
 from .fuel import battery_summary, fuel_summary
 from .ivt_driveline import engine_on_shaft, pack_driver_of, pack_engine_of
 from .p1_ivt import pack_battery_of
@@ -308,11 +310,6 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         r[L.R_MODE] = L.MODE_STANDSTILL
 
 
-@kernel
-def no_transmission_step(u, r, p, tab):
-    """The lever has no ratio to control: MG1 sets the engine speed (in ``local_step``)."""
-
-
 @inline_kernel
 def machines_step(u, r, cs, x, p, tab, dt, status):
     """MG1's speed loop on the carrier and MG2's torque for the ring (1 kHz)."""
@@ -483,15 +480,17 @@ def pack_supervisor_of(vehicle, packing) -> None:
     packing.tables[L.T_SPLIT_LINE_SPEED] = tables.line_speed_rad_s
     p[L.P_V_GRID0], p[L.P_V_INV_DV] = grid_descriptor(tables.speed_grid_m_s, "split speed")
     packing.tables[L.T_MAX_WHEEL_TORQUE] = tables.max_wheel_torque_n_m
-    n_s, n_pw, _ = tables.engine_power_w.shape
-    p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP] = grid_descriptor(tables.wheel_power_grid_w, "ECMS power")
-    p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV] = grid_descriptor(tables.speed_grid_m_s, "ECMS speed")
-    p[L.P_ECMS_SG0], p[L.P_ECMS_INV_DS] = grid_descriptor(tables.s_grid, "ECMS factor")
-    p[L.P_ECMS_NP] = n_pw
-    p[L.P_ECMS_S_MIN] = float(tables.s_grid[0])
-    p[L.P_ECMS_S_MAX] = float(tables.s_grid[-1])
-    packing.tables[L.T_SPLIT_ENGINE_POWER] = tables.engine_power_w.reshape(n_s * n_pw, -1)
-    packing.tables[L.T_SPLIT_ENGINE_SPEED] = tables.engine_speed_rad_s.reshape(n_s * n_pw, -1)
+    pack_ecms_tables(
+        p,
+        packing.tables,
+        tables.s_grid,
+        tables.wheel_power_grid_w,
+        tables.speed_grid_m_s,
+        {
+            L.T_SPLIT_ENGINE_POWER: tables.engine_power_w,
+            L.T_SPLIT_ENGINE_SPEED: tables.engine_speed_rad_s,
+        },
+    )
 
 
 def _initial_state(vehicle, v0_m_s, initial_soc, packing):

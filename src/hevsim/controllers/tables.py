@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..components.engine import EngineMap
+from ..components.grids import grid_descriptor
 from ..components.ivt import IvtLossMap
+from ..core import layout as L
 
 
 def uniform_interp2(table, x_grid, y_grid, x, y):
@@ -308,3 +310,17 @@ def build_ecms_tables(
         fuel_cut=fc_best,
         equivalent_fuel_kg_s=cost_best,
     )
+
+
+def pack_ecms_tables(p, tables: dict, s_grid, wheel_power_grid_w, speed_grid_m_s, by_slot) -> None:
+    """An ECMS strategy's grids into ``p`` and its ``[s, power, speed]`` tables, stacked as
+    ``[s x power, speed]`` for the kernel's ``lookup_sliced``, into their ``by_slot`` slots."""
+    p[L.P_ECMS_P0], p[L.P_ECMS_INV_DP] = grid_descriptor(wheel_power_grid_w, "ECMS power")
+    p[L.P_ECMS_V0], p[L.P_ECMS_INV_DV] = grid_descriptor(speed_grid_m_s, "ECMS speed")
+    p[L.P_ECMS_SG0], p[L.P_ECMS_INV_DS] = grid_descriptor(s_grid, "ECMS factor")
+    p[L.P_ECMS_NP] = len(wheel_power_grid_w)
+    p[L.P_ECMS_S_MIN] = float(s_grid[0])
+    p[L.P_ECMS_S_MAX] = float(s_grid[-1])
+    rows = len(s_grid) * len(wheel_power_grid_w)
+    for slot, table in by_slot.items():
+        tables[slot] = table.reshape(rows, -1)
