@@ -340,3 +340,19 @@ def test_the_fast_fidelity_agrees_with_the_full_one(vehicle, ftp75):
     fast = simulate(vehicle, "ftp75", UNCORRECTED.model_copy(update={"fidelity": "fast"}))
     assert fast.summary["fuel_kg"] == pytest.approx(ftp75.summary["fuel_kg"], rel=0.01)
     assert abs(fast.summary["audit_residual_fraction"]) < 1e-5
+
+
+def test_step_interface_refuses_the_power_split_clearly():
+    from hevsim.cosim import Commands
+    from hevsim.errors import SimulationError
+
+    class Nothing:
+        name, period_s = "nothing", 0.008
+
+        def reset(self, vehicle, cycle): ...
+
+        def step(self, s):
+            return Commands(0.0, 0.0, 0.0)
+
+    with pytest.raises(SimulationError, match="cannot be driven through the step interface"):
+        hevsim.simulate(VEHICLE, "udds", controller=Nothing())

@@ -565,4 +565,6 @@ ARCHITECTURE = Architecture(
     has_engine=True,
     has_battery=True,
     unused_fields=("rates.tcu_period_s",),
+    step_interface_refused="its commands (engine power and speed target, ring torque for MG1 "
+    "and MG2) are not in the step interface's engine, IVT and ISA commands",
 )
