@@ -21,7 +21,7 @@ import pytest
 from pydantic import BaseModel
 
 from hevsim import VehicleConfig, load_vehicle
-from hevsim.architectures import ivt_driveline, p1_ivt
+from hevsim.architectures import ivt_driveline, p1_ivt, power_split
 from hevsim.cosim import BuiltinSupervisor
 from hevsim.cycles import DriveCycle
 from hevsim.errors import ConfigurationError, VehicleFileError
@@ -62,6 +62,9 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
     "cla250_dct": [{}, {"gearbox.kind": "amt"}, {"shift_schedule.pedal_filter_s": 0.05}],
+    # the power-split's minimum run time acts when the ECMS turns to electric drive while the
+    # accelerator is held: on the walker only with cheap electricity (s0 = 1)
+    "prius": [{}, {"split_supervisor.ecms_equivalence_factor": 1.0}],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step
@@ -77,6 +80,12 @@ HINTS: dict[str, list[Any]] = {
     "battery.soc_max": [0.6],
     "traction_battery.soc_min": [0.9],
     "traction_battery.soc_max": [0.9],
+    # the Prius pack's voltage window is wider than its current limits allow for: narrow it
+    # until it binds (28 modules at about 7.7 V open-circuit)
+    "battery.module_voltage_min_v": [7.3],
+    # the power-split's SOC floor for the engine: put it at the target, which the run crosses
+    "split_supervisor.soc_engine_on": [0.6],
+    "battery.module_voltage_max_v": [7.9],
     # the cell cut-off binds only on a strong draw: put it just under the loaded voltage
     "traction_battery.cell_voltage_min_v": [3.98],
 }
@@ -112,9 +121,14 @@ def _coarse_supervisor_tables():
     at any resolution, and the fine tables cost a second per perturbed engine or IVT. The
     packer's table caches are emptied before and after, so no other test sees a coarse one."""
     fine_scu, fine_ecms = ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables
+    fine_split = power_split.build_power_split_tables
     ivt_driveline.supervisor_tables.cache_clear()
     p1_ivt.ecms_tables.cache_clear()
+    power_split.strategy_tables.cache_clear()
     _reference.cache_clear()
+    power_split.build_power_split_tables = functools.partial(
+        fine_split, n_speed=26, n_power=16, n_engine_power=12, n_engine_speed=4
+    )
     ivt_driveline.build_supervisor_tables = functools.partial(
         fine_scu, n_speed=23, n_power=17, n_engine_speed=40
     )
@@ -125,8 +139,10 @@ def _coarse_supervisor_tables():
         yield
     finally:
         ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables = fine_scu, fine_ecms
+        power_split.build_power_split_tables = fine_split
         ivt_driveline.supervisor_tables.cache_clear()
         p1_ivt.ecms_tables.cache_clear()
+        power_split.strategy_tables.cache_clear()
         _reference.cache_clear()
 
 

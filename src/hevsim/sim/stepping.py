@@ -195,3 +195,9 @@ def check_steppable(run: PackedRun, who: str) -> None:
             f"{who}: architecture {run.architecture.name!r} declares no commands for a "
             "controller of one's own (Architecture.control); use its built-in controllers"
         )
+    if run.architecture.step_interface_refused:
+        raise SimulationError(
+            f"{who}: architecture {run.architecture.name!r} cannot be driven through the step "
+            f"interface yet: {run.architecture.step_interface_refused} (use its built-in "
+            "controllers)"
+        )
