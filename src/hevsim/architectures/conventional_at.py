@@ -229,14 +229,20 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def wheel_torque_envelope_n_m(engine, converter, gearbox, wheel_radius_m):
+def wheel_torque_envelope_n_m(engine, converter, gearbox, wheel_radius_m, machine=None):
     """Most wheel torque [N m] at each speed of :data:`ENVELOPE_SPEED_GRID_M_S`: the best
     gear at full load, the converter multiplying below its coupling point (what the full
-    accelerator asks for)."""
+    accelerator asks for); with an electric ``machine`` on the impeller side (a P2 hybrid),
+    its motoring envelope adds to the engine's full load."""
     engine_map = maps.engine_map(engine)
     curves = converter_curves(converter)
     w_grid = engine_map.speed_grid_rad_s
     t_full = engine_map.full_load_torque_n_m
+    if machine is not None:
+        machine_map = maps.isa_map(machine)
+        t_full = t_full + np.interp(
+            w_grid, machine_map.speed_grid_rad_s, machine_map.max_torque_motoring_n_m
+        )
     w_max = engine.max_speed_rpm * RAD_S_PER_RPM
     # stall: the speed where the converter absorbs the full-load torque at SR = 0
     absorbed = curves.capacity_n_m_s2[0] * w_grid**2

@@ -366,16 +366,21 @@ def pack_battery_of(vehicle, packing) -> None:
     packing.p[L.P_ACCESSORY_ELEC_POWER] = vehicle.accessory.battery_power_w
 
 
-def pack_hybrid_supervisor_of(vehicle, packing) -> None:
-    """Idle stop, cranking, regeneration, the SOC target and the strategy's own settings."""
-    sup = vehicle.supervisor
-    p = packing.p
+def pack_hybrid_settings(sup, p) -> None:
+    """What every hybrid strategy reads: idle stop, cranking, regeneration, the SOC target."""
     p[L.P_SOC_TARGET] = sup.soc_target
     p[L.P_IDLE_STOP] = 1.0 if sup.idle_stop else 0.0
     p[L.P_SOC_LOW] = sup.idle_stop_min_soc
     p[L.P_ENGINE_START_SPEED] = sup.engine_start_speed_rpm * RAD_S_PER_RPM
     p[L.P_REGEN_MIN_SPEED] = sup.regen_min_vehicle_speed_km_h / 3.6
     p[L.P_ENGINE_OFF_SPEED] = sup.engine_off_vehicle_speed_km_h / 3.6
+
+
+def pack_hybrid_supervisor_of(vehicle, packing) -> None:
+    """Idle stop, cranking, regeneration, the SOC target and the strategy's own settings."""
+    sup = vehicle.supervisor
+    p = packing.p
+    pack_hybrid_settings(sup, p)
     if sup.strategy == "rule_based":
         p[L.P_RULE_CHARGE_GAIN] = sup.rule_charge_gain_n_m
         p[L.P_RULE_ASSIST_FRACTION] = sup.rule_assist_fraction

@@ -101,7 +101,13 @@ def engine_lag_and_audit(x, u, p, dx, w, t_engine, fuel_kg_s):
 @kernel
 def ecu_step(u, r, cs, x, p, tab, dt):
     """Engine control (1 kHz): fuel on/off, idle-speed control, torque request to throttle."""
-    w = x[L.X_INPUT_SPEED]
+    ecu_step_at(u, r, cs, p, tab, dt, x[L.X_INPUT_SPEED])
+
+
+@inline_kernel
+def ecu_step_at(u, r, cs, p, tab, dt, w):
+    """:func:`ecu_step` at crankshaft speed ``w`` [rad/s] (a P2 hybrid's engine shaft is not
+    the input shaft)."""
     fuel_on = r[L.R_FUEL_ON] > 0.5
     if fuel_on and cs[L.C_FUEL_ON] < 0.5:
         cs[L.C_IDLE_I] = 0.0

@@ -41,7 +41,12 @@ X_E_CONVERTER_LOSS = 28  # hydrodynamic loss of the open converter, T_p w_e - T_
 X_E_GEARBOX_LOSS = 29  # gear mesh, bearing and pump loss of a stepped gearbox
 X_E_SHIFT_LOSS = 30  # slip of the gearbox's shift clutches
 X_E_TURBINE_KINETIC = 31  # kinetic energy of the turbine shaft, set at each communication point
-N_STATES = 32
+# P2 hybrid (appended): engine shaft apart from the motor shaft, disconnect clutch K0
+X_ENGINE_SPEED = 32  # engine crankshaft when K0 separates it from the motor shaft [rad/s]
+X_K0 = 33  # K0 engagement 0..1, after its actuator lag [-]
+X_E_K0_LOSS = 34  # K0 slip loss (and the kinetic energy lost when it locks)
+X_E_ENGINE_KINETIC = 35  # kinetic energy of the engine shaft, set at each communication point
+N_STATES = 36
 N_AUDIT_FIRST = X_E_FUEL
 
 # --- algebraic outputs of one derivative evaluation (sensors and log) ---
@@ -56,7 +61,9 @@ A_BATTERY_VOLTAGE = 7  # [V]
 A_SLIP_SPEED = 8  # R * w_in - w_out [rad/s]
 A_OUTPUT_MAX_TORQUE = 9  # T_max(R) of eq. (4) [N m]
 A_RESISTANCE_FORCE = 10  # rolling + aero + grade + brakes [N]
-N_AUX = 11
+# P2 hybrid (appended)
+A_K0_TORQUE = 11  # torque the K0 passes from the engine to the motor shaft [N m]
+N_AUX = 12
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
@@ -78,7 +85,10 @@ U_SHIFT_TORQUE = 14  # torque of the slipping shift clutch at the gearbox input 
 U_SHIFT_RATIO = 15  # ratio of the gear whose clutch slips in the inertia phase [-]
 U_SHIFT_TIME = 16  # time since the shift began [s]
 U_LOCKUP = 17  # converter lock-up clutch command 0..1
-N_INPUTS = 18
+# P2 hybrid (appended); K0 locked or slipping is U_CLUTCH_LOCKED (the P2's clutch is K0)
+U_K0 = 18  # K0 engagement command 0..1
+U_K0_SIGN = 19  # sign of the K0 slip torque held over one interval while it slips
+N_INPUTS = 20
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -197,7 +207,7 @@ P_DRV_COAST_BAND = 107  # accelerator-loop output between -band and 0 coasts, no
 P_DRV_BRAKE_RATE = 108  # fastest rise of the brake pedal [1/s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
 P_ARCH = 109
-N_ARCH_PARAMS = 16
+N_ARCH_PARAMS = 32  # raised from 16 for the P2 hybrid
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
 P_TABLES = P_ARCH + N_ARCH_PARAMS
@@ -245,7 +255,9 @@ R_GEAR = 10  # gear wanted
 R_LOCKUP = 11  # lock-up clutch wanted 0..1
 R_TURBINE_TORQUE = 12  # estimated torque into the gearbox [N m]
 R_OUTPUT_SPEED = 13  # gearbox output speed [rad/s]
-N_REQUESTS = 14
+# P2 hybrid (appended)
+R_K0 = 14  # disconnect clutch K0 engagement wanted 0..1
+N_REQUESTS = 15
 
 MODE_STANDSTILL = 0
 MODE_TRACTION = 1
@@ -256,6 +268,8 @@ MODE_CRANKING = 5
 MODE_REGEN = 6
 MODE_ASSIST = 7
 MODE_CHARGE = 8
+# P2 hybrid (appended)
+MODE_ELECTRIC = 9  # electric drive: K0 open, engine off
 
 # controller memory (integrators, filters, flags), one float64 array
 C_DRV_I_ACC = 0
@@ -340,7 +354,10 @@ L_THROTTLE = 27
 L_GEAR = 28
 L_TURBINE_SPEED = 29
 L_LOCKUP = 30
-N_LOG = 31
+# P2 hybrid (appended)
+L_ENGINE_SHAFT_SPEED = 31
+L_K0 = 32
+N_LOG = 33
 
 LOG_CHANNELS = (
     ("time_s", "s", "simulation time"),
@@ -378,6 +395,13 @@ LOG_CHANNELS = (
     ("gear", "-", "engaged gear of a stepped gearbox (the off-going one while shifting)"),
     ("turbine_speed_rad_s", "rad/s", "torque-converter turbine (gearbox input) speed"),
     ("lockup_engagement", "-", "converter lock-up clutch engagement 0..1"),
+    # P2 hybrid (appended)
+    (
+        "engine_shaft_speed_rad_s",
+        "rad/s",
+        "engine crankshaft speed (P2: apart from the motor shaft)",
+    ),
+    ("k0_engagement", "-", "disconnect clutch K0 engagement 0..1"),
 )
 assert len(LOG_CHANNELS) == N_LOG
 
@@ -391,4 +415,5 @@ MODE_NAMES = {
     MODE_REGEN: "regenerative braking",
     MODE_ASSIST: "ISA assist",
     MODE_CHARGE: "charging",
+    MODE_ELECTRIC: "electric drive (K0 open)",
 }

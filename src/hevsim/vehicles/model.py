@@ -48,6 +48,7 @@ from ..components.cell_pack import CellPackParams
 from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
 from ..components.isa import IsaParams
+from ..components.k0_clutch import K0ClutchParams
 from ..components.ivt import IvtParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
@@ -185,6 +186,8 @@ class VehicleConfig(Params):
     torque_converter: TorqueConverterParams | None = None
     gearbox: GearboxParams | None = None
     shift_schedule: ShiftScheduleParams | None = None
+    # P2 hybrid (architecture "p2_at"): the disconnect clutch; the machine is [isa]
+    k0_clutch: K0ClutchParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -227,7 +230,15 @@ class VehicleConfig(Params):
             if self.accessory.kind != "electrical":
                 raise ValueError("accessory.kind must be 'electrical' without an engine")
             return self
-        if self.architecture_name == "conventional_at":
+        if self.architecture_name == "p2_at":
+            if self.k0_clutch is None:
+                raise ValueError("a P2 hybrid needs [k0_clutch]")
+            if self.supervisor.strategy != "ecms":
+                raise ValueError(
+                    f"supervisor.strategy = {self.supervisor.strategy!r}: the P2 hybrid "
+                    "runs 'ecms' only"
+                )
+        if self.architecture_name in ("conventional_at", "p2_at"):
             for table in ("torque_converter", "gearbox", "shift_schedule"):
                 if getattr(self, table) is None:
                     raise ValueError(f"a stepped automatic needs [{table}]")
@@ -293,13 +304,18 @@ class VehicleConfig(Params):
                 "motor.mass_kg": self.motor.mass_kg,
                 "traction_battery.mass_kg": self.traction_battery.mass_kg,
             }
-        if self.architecture_name == "conventional_at":
-            return {
+        if self.architecture_name in ("conventional_at", "p2_at"):
+            parts = {
                 "body.glider_mass_kg": self.body.glider_mass_kg,
                 "engine.mass_kg": self.engine.mass_kg,
                 "torque_converter.mass_kg": self.torque_converter.mass_kg,
                 "gearbox.mass_kg": self.gearbox.mass_kg,
             }
+            if self.k0_clutch is not None:
+                parts["k0_clutch.mass_kg"] = self.k0_clutch.mass_kg
+                parts["isa.mass_kg"] = self.isa.mass_kg
+                parts["battery.mass_kg"] = self.battery.mass_kg
+            return parts
         parts = {
             "body.glider_mass_kg": self.body.glider_mass_kg,
             "engine.mass_kg": self.engine.mass_kg,

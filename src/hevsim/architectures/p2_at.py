@@ -1,0 +1,552 @@
+"""A P2 parallel hybrid with a stepped automatic: engine - disconnect clutch K0 - electric
+machine - torque converter with lock-up - N-speed automatic - final drive (issue 14).
+
+Four bodies: the engine shaft (``X_ENGINE_SPEED``, apart from the rest while K0 is open), the
+machine shaft with the converter's impeller (``X_INPUT_SPEED``), the turbine with the gearbox
+input (``X_TURBINE_SPEED``) and the vehicle. The automatic, its converter, the TCU and the
+shift schedule are :mod:`hevsim.architectures.conventional_at`'s; the machine, its MCU and the
+battery are the P1 hybrid's (:mod:`hevsim.components.isa_kernels`,
+:mod:`hevsim.components.battery_kernels`); K0 is :mod:`hevsim.components.k0_clutch_kernels`.
+The accessory is electrical, on the battery.
+
+SCU (8 ms, ours): an equivalent-consumption minimisation (ECMS) evaluated online over the
+architecture's control space at each tick: electric drive (K0 open, engine stopped) against
+the engine-machine torque splits of the running engine on the machine shaft's speed, with
+``s = s0 + K (SOC_target - SOC)``; hysteresis and least on/off times keep the engine from
+chattering. Engine start by the machine through a slipping K0 (fuel on above the start speed,
+then K0 locks); engine stop opens K0. Regeneration on braking (the machine first, the friction
+brakes for the rest) and on accelerator release (the machine drags as the engine's motoring
+friction would); idle stop. Gear choice by the shift schedule (not part of the ECMS).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..components.automatic_kernels import AUDIT_TERMS as AT_AUDIT
+from ..components.automatic_kernels import LOG_CHANNELS as AT_LOG
+from ..components.automatic_kernels import (
+    P_LOCKUP_CAPACITY,
+    P_LOCKUP_INV_SLIP,
+    automatic_dynamics,
+    converter_torques,
+    gear_ratio,
+    shift_events,
+    shift_torque_reduction,
+    tcu_step,
+    vehicle_stop_with_turbine,
+)
+from ..components.automatic_kernels import STATES as AT_STATES
+from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
+from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
+from ..components.battery_kernels import STATES as BATTERY_STATES
+from ..components.battery_kernels import battery_flows, battery_power_limits
+from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
+from ..components.body_kernels import (
+    bcu_step,
+    body_lags_and_audit,
+    brake_force,
+    road_load_forces,
+)
+from ..components.engine_kernels import AUDIT_TERMS as ENGINE_AUDIT
+from ..components.engine_kernels import LOG_CHANNELS as ENGINE_LOG
+from ..components.engine_kernels import (
+    accessory_torque,
+    clamp_shaft_at_rest,
+    ecu_step_at,
+    engine_lag_and_audit,
+    engine_torque_and_fuel,
+    fuelled_rate,
+    full_load_torque,
+    motoring_torque,
+    shaft_fade,
+)
+from ..components.grids import grid_descriptor
+from ..components.isa_kernels import AUDIT_TERMS as ISA_AUDIT
+from ..components.isa_kernels import LOG_CHANNELS as ISA_LOG
+from ..components.isa_kernels import STATES as ISA_STATES
+from ..components.isa_kernels import (
+    isa_limits,
+    machine_lag_and_audit,
+    machine_loss_power,
+    mcu_step,
+)
+from ..components.k0_clutch_kernels import AUDIT_TERMS as K0_AUDIT
+from ..components.k0_clutch_kernels import LOG_CHANNELS as K0_LOG
+from ..components.k0_clutch_kernels import (
+    K0_OPEN,
+    P_ENGINE_INERTIA,
+    P_K0_CAPACITY,
+    P_K0_START_TORQUE,
+    k0_events_after,
+    k0_lock_candidate,
+    k0_slip_torque,
+    k0_two_shafts,
+    pack_k0,
+)
+from ..components.k0_clutch_kernels import STATES as K0_STATES
+from ..controllers.driver_kernels import driver_step
+from ..controllers.supervisor_kernels import (
+    driver_demand,
+    filter_demand,
+    fuel_cut_allowed,
+    write_requests,
+)
+from ..core import layout as L
+from ..core.assemble import template
+from ..core.interp import clip, sat_unit
+from ..core.jit import inline_kernel, kernel
+from .base import Architecture, set_tolerances
+from .conventional_at import (
+    C_PEDAL_FILT,
+    ENVELOPE_SPEED_GRID_M_S,
+    P_LOCKUP_MAX_PEDAL,
+    P_LOCKUP_MIN_GEAR,
+    P_LOCKUP_MIN_SPEED,
+    P_PEDAL_FILTER_TAU,
+    pack_converter_of,
+    pack_gearbox_of,
+    scheduled_gear,
+    wheel_torque_envelope_n_m,
+)
+from .conventional_at import _initial_state as at_initial_state
+from .conventional_at import pack_body_of as at_pack_body_of
+from .conventional_at import pack_supervisor_of as at_pack_supervisor_of
+from .fuel import battery_summary, fuel_summary
+from .ivt_driveline import pack_driver_of, pack_engine_of
+from .p1_ivt import pack_battery_of, pack_hybrid_settings, pack_isa_of
+
+#: the SCU's own controller memory (after the shift schedule's C_ARCH + 0 .. 3)
+C_P2_PHASE = L.C_ARCH + 4  # PHASE_* below
+C_P2_FUELLED = L.C_ARCH + 5  # 1 once a cranked engine has been fuelled
+
+#: the engine's phases (ON is 0: a run starts with the engine idling and K0 locked)
+PHASE_ON = 0.0
+PHASE_OFF = 1.0
+PHASE_CRANKING = 2.0
+
+#: ECMS: engine torques tried at each tick (full load / N_SPLIT apart)
+N_SPLIT = 16
+#: the equivalence factor's range [-]
+S_MIN = 1.0
+S_MAX = 6.0
+#: a switch between electric and hybrid drive needs this relative gain in equivalent fuel
+ECMS_HYSTERESIS = 0.15
+#: the engine runs (stays off) at least this long before it stops (starts) again [s]
+ENGINE_MIN_ON_S = 6.0
+ENGINE_MIN_OFF_S = 2.0
+#: a coast (accelerator released, no brake) this long stops a running engine [s]
+ENGINE_COAST_STOP_S = 2.0
+#: electric drive uses at most this share of the machine's torque window (reserve to crank)
+EV_TORQUE_SHARE = 0.8
+#: ... and the engine stops for electric drive only below this share (hysteresis)
+EV_STOP_SHARE = 0.6
+#: engine torque per rad/s of slip while the fuelled engine runs up to the machine's speed
+SYNC_GAIN_N_M_PER_RAD_S = 0.6
+#: machine torque per rad/s below idle while it spins the shaft up to crank at rest
+SPIN_UP_GAIN_N_M_PER_RAD_S = 2.0
+#: the shafts count as locked when their speeds differ by less than this [rad/s]
+LOCKED_SLIP_RAD_S = 0.5
+
+
+@kernel
+def derivatives(x, u, p, tab, dx, aux):
+    """Time derivatives ``dx`` of the states ``x`` under held inputs ``u``; fills ``aux``.
+
+    The engine drives its own shaft, joined to the machine shaft by K0; the machine shaft
+    drives the converter's impeller; the automatic joins the turbine to the vehicle.
+    """
+    w_m = x[L.X_INPUT_SPEED]
+    w_e = x[L.X_ENGINE_SPEED]
+    w_e_pos = w_e if w_e > 0.0 else 0.0
+    fade_e = shaft_fade(p, w_e)
+    t_engine, fuel_kg_s = engine_torque_and_fuel(x, u, p, tab, w_e_pos, fade_e)
+    t_accessory = accessory_torque(p, w_e_pos, fade_e)
+    engine_lag_and_audit(x, u, p, dx, w_e, t_engine, fuel_kg_s)
+    t_e_net = t_engine - t_accessory
+
+    w_m_pos = w_m if w_m > 0.0 else 0.0
+    t_m = x[L.X_ISA_TORQUE]
+    p_m_loss_w = machine_loss_power(p, tab, w_m_pos, t_m)
+    p_m_w = t_m * w_m + p_m_loss_w
+    p_batt_w = p_m_w + p[L.P_ACCESSORY_ELEC_POWER]
+    current_a, v_term = battery_flows(x, p, tab, dx, p_batt_w)
+
+    v = x[L.X_VEHICLE_SPEED]
+    f_roll, f_aero, f_grade = road_load_forces(p, v, u[L.U_GRADE_SIN], u[L.U_GRADE_COS])
+    f_brake = brake_force(p, x, v)
+    f_res = f_roll + f_aero + f_grade + f_brake
+    locked = u[L.U_CLUTCH_LOCKED] > 0.5
+    t_k0_slip = 0.0 if locked else k0_slip_torque(x, u, p)
+    t_shaft = t_m + (t_e_net if locked else t_k0_slip)
+    t_out, t_in, t_p = automatic_dynamics(x, u, p, tab, dx, t_shaft, f_res)
+    t_k0 = k0_two_shafts(x, u, p, dx, t_e_net, t_k0_slip)
+    body_lags_and_audit(x, u, p, dx, v, f_roll, f_aero, f_grade, f_brake)
+    machine_lag_and_audit(x, u, p, dx, w_m, t_m, p_m_w, p_m_loss_w)
+    dx[L.X_E_ACCESSORY] = t_accessory * w_e + p[L.P_ACCESSORY_ELEC_POWER]
+    aux[L.A_ENGINE_TORQUE] = t_engine
+    aux[L.A_FUEL_RATE] = fuel_kg_s
+    aux[L.A_CLUTCH_TORQUE] = t_out
+    aux[L.A_RESISTANCE_FORCE] = f_res
+    aux[L.A_ISA_ELEC_POWER] = p_m_w
+    aux[L.A_BATTERY_POWER] = p_batt_w
+    aux[L.A_BATTERY_CURRENT] = current_a
+    aux[L.A_BATTERY_VOLTAGE] = v_term
+    aux[L.A_K0_TORQUE] = t_k0
+
+
+@inline_kernel
+def electric_cost(p, tab, w, t_m, s_factor):
+    """Equivalent fuel rate [kg/s] of machine torque ``t_m`` at speed ``w``: its electrical
+    power weighted by ``s`` over the fuel's heating value."""
+    return s_factor * (t_m * w + machine_loss_power(p, tab, w, t_m)) / p[L.P_FUEL_LHV]
+
+
+@kernel
+def ecms_best_split(p, tab, w, t_need, t_m_min, t_m_max, s_factor):
+    """The engine torque [N m] of least equivalent fuel that, with the machine, delivers
+    ``t_need`` [N m] on the joined shaft at ``w`` [rad/s], and that cost [kg/s] (inf when no
+    split within the machine's window meets it: the engine then gives its full load)."""
+    full = full_load_torque(p, tab, w)
+    best_t = full
+    best_cost = np.inf
+    for i in range(N_SPLIT + 1):
+        t_e = full * i / N_SPLIT
+        t_m = t_need - t_e
+        if t_m < t_m_min or t_m > t_m_max:
+            continue
+        cost = fuelled_rate(p, tab, w, t_e) + electric_cost(p, tab, w, t_m, s_factor)
+        if cost < best_cost:
+            best_cost = cost
+            best_t = t_e
+    return best_t, best_cost
+
+
+@kernel
+def p2_demand(cs, x, acc, p, tab, dt, t_out_dem):
+    """Gear (schedule), lock-up, and the torque [N m] the machine shaft must give the
+    impeller for the demanded gearbox output torque, with the TCU's bus values; returns
+    (gear, lock-up wanted, input-shaft torque demand, ratio, lock-up share, turbine torque)."""
+    v = x[L.X_VEHICLE_SPEED]
+    w_m = x[L.X_INPUT_SPEED]
+    w_t = x[L.X_TURBINE_SPEED]
+    w_out = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v
+    cs[C_PEDAL_FILT] += (acc - cs[C_PEDAL_FILT]) * dt / (p[P_PEDAL_FILTER_TAU] + dt)
+    pedal = cs[C_PEDAL_FILT]
+    gear = scheduled_gear(cs, p, tab, v, pedal, dt)
+    lockup = 0.0
+    if gear >= p[P_LOCKUP_MIN_GEAR] and v >= p[P_LOCKUP_MIN_SPEED]:
+        if pedal <= p[P_LOCKUP_MAX_PEDAL]:
+            lockup = 1.0
+    g = gear_ratio(p, tab, gear)
+    if w_out > 1.0:
+        g = w_t / w_out
+    t_p, t_tc = converter_torques(p, tab, w_m, w_t)
+    c_lu = x[L.X_CLUTCH]
+    t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w_m - w_t) * p[P_LOCKUP_INV_SLIP])
+    tr = t_tc / t_p if t_p > 1.0 and t_tc > 0.0 else 1.0
+    share_lu = c_lu if c_lu < 1.0 else 1.0
+    t_in_dem = t_out_dem / g * (share_lu + (1.0 - share_lu) / tr)
+    return gear, lockup, t_in_dem, g, share_lu, t_tc + t_lu
+
+
+@kernel
+def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
+    """Supervisory controller of the P2 hybrid (8 ms) — ours.
+
+    * Traction: ECMS over electric drive and the engine-machine splits (see the module);
+      the engine starts through K0 when the split wins by the hysteresis margin (or electric
+      drive cannot meet the demand) and stops when electric drive wins, within least on and
+      off times.
+    * Braking: the engine stops (K0 opens); the machine regenerates as much of the demanded
+      braking as its window allows through a locked converter, the friction brakes add the
+      rest. Accelerator released: the machine drags as the engine would.
+    * At rest: idle stop; below the idle-stop SOC the engine runs and charges.
+    """
+    v = x[L.X_VEHICLE_SPEED]
+    w_m = x[L.X_INPUT_SPEED]
+    w_e = x[L.X_ENGINE_SPEED]
+    soc = x[L.X_SOC]
+    fd = p[L.P_FINAL_DRIVE_RATIO]
+    eta_fd = p[L.P_FINAL_DRIVE_EFFICIENCY]
+    idle = p[L.P_IDLE_SPEED]
+    w_m_pos = w_m if w_m > 0.0 else 0.0
+    t_wheel_dem, p_wheel_dem, t_brake_dem, a_dem, t_out_dem = driver_demand(
+        p, tab, acc, brk, v, grade
+    )
+    filter_demand(cs, p, p_wheel_dem, acc, dt)
+    gear, lockup, t_in_dem, g, share_lu, t_turbine = p2_demand(cs, x, acc, p, tab, dt, t_out_dem)
+
+    p_dis, p_chg = battery_power_limits(p, tab, soc)
+    t_m_min, t_m_max = isa_limits(p, tab, w_m_pos, p_dis, p_chg)
+    s_factor = clip(p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc), S_MIN, S_MAX)
+    cs[L.C_ECMS_S] = s_factor
+    phase = cs[C_P2_PHASE]
+    cs[L.C_ENGINE_TIMER] += dt
+    timer = cs[L.C_ENGINE_TIMER]
+    may_stop = p[L.P_IDLE_STOP] > 0.5 and soc > p[L.P_SOC_LOW]
+
+    # --- what ECMS wants: electric drive or the best split of the running engine
+    w_eval = w_m_pos if w_m_pos > idle else idle
+    t_e_best, cost_hybrid = ecms_best_split(p, tab, w_eval, t_in_dem, t_m_min, t_m_max, s_factor)
+    if acc > 0.0:
+        ev_ok = t_in_dem <= EV_TORQUE_SHARE * t_m_max and may_stop
+        cost_ev = electric_cost(p, tab, w_m_pos, t_in_dem, s_factor) if ev_ok else np.inf
+        if phase == PHASE_ON:
+            ev_wins = cost_ev < (1.0 - ECMS_HYSTERESIS) * cost_hybrid
+            ev_easy = t_in_dem <= EV_STOP_SHARE * t_m_max
+            want = not (ev_wins and ev_easy) or timer < ENGINE_MIN_ON_S
+        else:
+            want = not ev_ok or (
+                cost_hybrid < (1.0 - ECMS_HYSTERESIS) * cost_ev and timer >= ENGINE_MIN_OFF_S
+            )
+    elif phase == PHASE_ON:
+        # the engine stops at rest, braking, or after a coast of ENGINE_COAST_STOP_S, once it
+        # has run its least time (at rest at once)
+        ends = v < 0.1 or brk > 0.0 or cs[L.C_OVERRUN_TIMER] > ENGINE_COAST_STOP_S
+        want = not (may_stop and ends and (timer >= ENGINE_MIN_ON_S or v < 0.1))
+    else:
+        want = not may_stop
+
+    # --- engine start and stop through K0
+    locked = x[L.X_K0] > K0_OPEN and w_e > 1.0 and abs(w_e - w_m) < LOCKED_SLIP_RAD_S
+    if phase == PHASE_ON and not want:
+        phase = PHASE_OFF
+        cs[L.C_ENGINE_TIMER] = 0.0
+        status[L.S_ENGINE_STOPS] += 1.0
+    elif phase == PHASE_OFF and want:
+        phase = PHASE_CRANKING
+        cs[C_P2_FUELLED] = 0.0
+    if phase == PHASE_CRANKING:
+        if w_e >= p[L.P_ENGINE_START_SPEED]:
+            cs[C_P2_FUELLED] = 1.0
+        if cs[C_P2_FUELLED] > 0.5 and locked:
+            phase = PHASE_ON
+            cs[L.C_ENGINE_TIMER] = 0.0
+            status[L.S_ENGINE_STARTS] += 1.0
+    cs[C_P2_PHASE] = phase
+    cs[L.C_ENGINE_RUNNING] = 1.0 if phase == PHASE_ON else 0.0
+
+    t_brake_req = t_brake_dem
+    t_engine_req = 0.0
+    fuel_on = 0.0
+    engine_on = 0.0
+    k0_req = 0.0
+    # regeneration reaches the wheels through a locked converter only
+    k_regen = g * fd * (2.0 - eta_fd)
+    t_drag = motoring_torque(p, tab, w_m_pos) * share_lu  # what the engine would drag
+    if acc > 0.0:
+        t_m_req = t_in_dem
+        mode = L.MODE_ELECTRIC
+    elif brk > 0.0 and v > p[L.P_REGEN_MIN_SPEED] and share_lu > 0.9:
+        t_m_req = -t_brake_dem / k_regen + t_drag
+        if t_m_req < t_m_min:
+            t_m_req = t_m_min
+        t_brake_req = t_brake_dem + (t_m_req - t_drag) * k_regen
+        if t_brake_req < 0.0:
+            t_brake_req = 0.0
+        mode = L.MODE_REGEN
+    elif v > 0.1:
+        t_m_req = t_drag
+        mode = L.MODE_ENGINE_OFF
+    else:
+        t_m_req = 0.0
+        mode = L.MODE_STANDSTILL
+    if phase == PHASE_CRANKING:
+        # K0 slips at the start torque; the machine gives it on top of the drive, and spins
+        # the shaft up to idle first when it turns slower (at rest)
+        k0_req = p[P_K0_START_TORQUE] / p[P_K0_CAPACITY]
+        if not locked:
+            t_m_req += clip(x[L.X_K0], 0.0, 1.0) * p[P_K0_CAPACITY]
+        if w_m < idle:
+            t_m_req += SPIN_UP_GAIN_N_M_PER_RAD_S * (idle - w_m)
+        if cs[C_P2_FUELLED] > 0.5:
+            fuel_on = 1.0
+            engine_on = 1.0
+            t_engine_req = SYNC_GAIN_N_M_PER_RAD_S * (w_m - w_e)
+            if t_engine_req < 0.0:
+                t_engine_req = 0.0
+        mode = L.MODE_CRANKING
+    elif phase == PHASE_ON:
+        k0_req = 1.0
+        engine_on = 1.0
+        fuel_on = 1.0
+        if acc > 0.0 or v < 0.1:
+            t_engine_req = t_e_best
+            t_m_req = clip(t_in_dem - t_e_best, t_m_min, t_m_max)
+            mode = L.MODE_TRACTION
+            if t_m_req > 1.0:
+                mode = L.MODE_ASSIST
+            elif t_m_req < -1.0:
+                mode = L.MODE_CHARGE
+        else:
+            # overrun with the engine kept running (low SOC): fuel cut, engine dragged
+            mode = L.MODE_OVERRUN
+            if fuel_cut_allowed(cs, p, w_e, brk):
+                fuel_on = 0.0
+            t_m_req = t_m_req - t_drag
+    write_requests(
+        r, t_engine_req, 0.0, t_brake_req, t_m_req, fuel_on, engine_on, idle, p_wheel_dem, mode
+    )
+    r[L.R_GEAR] = gear
+    r[L.R_LOCKUP] = lockup
+    r[L.R_TURBINE_TORQUE] = t_turbine
+    r[L.R_OUTPUT_SPEED] = fd / p[L.P_WHEEL_RADIUS] * v
+    r[L.R_K0] = k0_req
+
+
+@inline_kernel
+def local_step(u, r, cs, x, p, tab, dt, status):
+    """The 1 kHz units: ECU at the engine shaft's speed, MCU at the machine's, BCU, and K0's
+    actuator command. While upshifting, the TCU's torque reduction comes off the engine's
+    request first, then the machine's (the engine's inertia counts when K0 is locked)."""
+    t_engine = r[L.R_ENGINE_TORQUE]
+    t_machine = r[L.R_ISA_TORQUE]
+    cut = shift_torque_reduction(u, x, p, tab)
+    if cut > 0.0:
+        if u[L.U_CLUTCH_LOCKED] > 0.5:
+            cut *= 1.0 + p[P_ENGINE_INERTIA] * p[L.P_INV_INPUT_INERTIA]
+        from_engine = cut if cut < t_engine else (t_engine if t_engine > 0.0 else 0.0)
+        r[L.R_ENGINE_TORQUE] = t_engine - from_engine
+        r[L.R_ISA_TORQUE] = t_machine - (cut - from_engine)
+    ecu_step_at(u, r, cs, p, tab, dt, x[L.X_ENGINE_SPEED])
+    mcu_step(u, r, cs, x, p, tab, dt, status, x[L.X_INPUT_SPEED])
+    r[L.R_ENGINE_TORQUE] = t_engine
+    r[L.R_ISA_TORQUE] = t_machine
+    bcu_step(u, r, p)
+    u[L.U_K0] = clip(r[L.R_K0], 0.0, 1.0)
+
+
+@template
+def p2_interval_events(x, u, p, tab, aux, work, status):
+    """Events at a communication point: the shift clutches; the shafts stop at rest; a
+    slipping K0 locks if the locked torque is within its capacity (tried with this
+    architecture's derivative), a locked one slips when its torque exceeds it."""
+    shift_events(x, u, p, tab, status)
+    vehicle_stop_with_turbine(x, p, tab, u)
+    clamp_shaft_at_rest(x, p)
+    tried = k0_lock_candidate(x, u, p)
+    holds = False
+    if tried:
+        u[L.U_CLUTCH_LOCKED] = 1.0
+        plant_derivatives(x, u, p, tab, work[3], aux)  # noqa: F821 (bound per architecture)
+        holds = abs(aux[L.A_K0_TORQUE]) < 0.98 * clip(x[L.X_K0], 0.0, 1.0) * p[P_K0_CAPACITY]
+    k0_events_after(x, u, p, aux, status, tried, holds)
+
+
+def _bindings(vehicle):
+    return "p2_at", {
+        "driver_step": driver_step,
+        "plant_derivatives": derivatives,
+        "supervisor_step": scu_step,
+        "transmission_step": tcu_step,
+        "local_step": local_step,
+        "interval_events": p2_interval_events,
+    }
+
+
+def pack_engine_shaft_of(vehicle, packing) -> None:
+    """The engine on a shaft of its own: its inertia leaves the input (machine) shaft."""
+    pack_engine_of(vehicle, packing)
+    packing.maps["engine_inertia_kg_m2"] = packing.p[L.P_INPUT_INERTIA]
+    packing.p[L.P_INPUT_INERTIA] = 0.0
+
+
+def pack_k0_of(vehicle, packing) -> None:
+    """K0 between the engine and the machine shaft (after the machine and the converter)."""
+    pack_k0(vehicle.k0_clutch, packing.maps["engine_inertia_kg_m2"], packing.p)
+
+
+def pack_p2_supervisor_of(vehicle, packing) -> None:
+    """The automatic's schedule and lock-up, the hybrid's settings, and the wheel-torque
+    envelope of engine and machine together (what the full accelerator asks for)."""
+    at_pack_supervisor_of(vehicle, packing)
+    sup = vehicle.supervisor
+    p = packing.p
+    pack_hybrid_settings(sup, p)
+    p[L.P_ECMS_S0] = sup.ecms_equivalence_factor
+    p[L.P_ECMS_KP] = sup.ecms_soc_gain
+    p[L.P_V_GRID0], p[L.P_V_INV_DV] = grid_descriptor(ENVELOPE_SPEED_GRID_M_S, "P2 speed")
+    packing.tables[L.T_MAX_WHEEL_TORQUE] = wheel_torque_envelope_n_m(
+        vehicle.engine,
+        vehicle.torque_converter,
+        vehicle.gearbox,
+        vehicle.body.wheel_radius_m,
+        vehicle.isa,
+    )
+
+
+def _initial_state(vehicle, v0_m_s, initial_soc, packing):
+    """As the automatic's (engine at idle, or rolling in the schedule's gear), K0 engaged and
+    locked, the battery at its initial SOC."""
+    at_initial_state(vehicle, v0_m_s, initial_soc, packing)
+    x0 = packing.x0
+    x0[L.X_ENGINE_SPEED] = x0[L.X_INPUT_SPEED]
+    x0[L.X_K0] = 1.0
+    x0[L.X_E_ENGINE_KINETIC] = 0.5 * packing.p[P_ENGINE_INERTIA] * x0[L.X_ENGINE_SPEED] ** 2
+    x0[L.X_SOC] = initial_soc
+    set_tolerances(packing, ISA_STATES, BATTERY_STATES, K0_STATES)
+
+
+def _summary(vehicle, packing, x0, x1, status, audit, duration_s):
+    """Fuel and SOC figures, shifts per kilometre, engine starts through K0."""
+    s = fuel_summary(packing, x0, x1, status, audit, duration_s)
+    s.update(battery_summary(x0, x1, status, audit))
+    distance_km = (x1[L.X_DISTANCE] - x0[L.X_DISTANCE]) / 1000.0
+    s["gear_shifts"] = status[L.S_GEAR_SHIFTS]
+    s["shifts_per_km"] = status[L.S_GEAR_SHIFTS] / distance_km if distance_km > 0 else 0.0
+    s["engine_starts"] = status[L.S_ENGINE_STARTS]
+    s["engine_stops"] = status[L.S_ENGINE_STOPS]
+    s["k0_locks"] = status[L.S_CLUTCH_LOCKS]
+    s["k0_unlocks"] = status[L.S_CLUTCH_UNLOCKS]
+    return s
+
+
+ARCHITECTURE = Architecture(
+    name="p2_at",
+    description="P2 hybrid: engine, K0 clutch, machine, torque converter, stepped automatic",
+    required_tables=(
+        "engine",
+        "k0_clutch",
+        "isa",
+        "battery",
+        "torque_converter",
+        "gearbox",
+        "shift_schedule",
+        "body",
+        "accessory",
+        "supervisor",
+    ),
+    components=(
+        pack_engine_shaft_of,
+        pack_converter_of,
+        pack_gearbox_of,
+        at_pack_body_of,
+        pack_isa_of,
+        pack_battery_of,
+        pack_k0_of,
+        pack_driver_of,
+        pack_p2_supervisor_of,
+    ),
+    bindings=_bindings,
+    initial_state=_initial_state,
+    summary=_summary,
+    audit_terms=ENGINE_AUDIT + AT_AUDIT + BODY_AUDIT + ISA_AUDIT + BATTERY_AUDIT + K0_AUDIT,
+    channels=ENGINE_LOG
+    + AT_LOG
+    + ISA_LOG
+    + BATTERY_LOG
+    + K0_LOG
+    + ("mode", "wheel_power_demand_w"),
+    has_engine=True,
+    has_battery=True,
+    unused_fields=(
+        "supervisor.governor_gain_n_m_per_rad_s",
+        "supervisor.engine_speed_rate_up_rpm_s",
+        "supervisor.engine_speed_rate_down_rpm_s",
+        "supervisor.power_filter_s",
+        "supervisor.engine_off_vehicle_speed_km_h",
+    ),
+    fast_fidelity_refused="the lock-up clutch's slip loop (time constant about 1.5 ms) is "
+    "unstable under a fixed 4 ms step (as conventional_at)",
+)
