@@ -36,7 +36,6 @@ from ..components.automatic_kernels import (
     tcu_step,
     vehicle_stop_with_turbine,
 )
-from ..components.automatic_kernels import STATES as AT_STATES
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
@@ -72,7 +71,6 @@ from ..components.isa_kernels import (
     mcu_step,
 )
 from ..components.k0_clutch_kernels import AUDIT_TERMS as K0_AUDIT
-from ..components.k0_clutch_kernels import LOG_CHANNELS as K0_LOG
 from ..components.k0_clutch_kernels import (
     K0_OPEN,
     P_ENGINE_INERTIA,
@@ -84,6 +82,7 @@ from ..components.k0_clutch_kernels import (
     k0_two_shafts,
     pack_k0,
 )
+from ..components.k0_clutch_kernels import LOG_CHANNELS as K0_LOG
 from ..components.k0_clutch_kernels import STATES as K0_STATES
 from ..controllers.driver_kernels import driver_step
 from ..controllers.supervisor_kernels import (
@@ -142,7 +141,7 @@ EV_TORQUE_SHARE = 0.8
 #: ... and the engine stops for electric drive only below this share (hysteresis)
 EV_STOP_SHARE = 0.6
 #: engine torque per rad/s of slip while the fuelled engine runs up to the machine's speed
-SYNC_GAIN_N_M_PER_RAD_S = 0.6
+SYNC_GAIN_N_M_PER_RAD_S = 1.5
 #: machine torque per rad/s below idle while it spins the shaft up to crank at rest
 SPIN_UP_GAIN_N_M_PER_RAD_S = 2.0
 #: the shafts count as locked when their speeds differ by less than this [rad/s]

@@ -48,8 +48,8 @@ from ..components.cell_pack import CellPackParams
 from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
 from ..components.isa import IsaParams
-from ..components.k0_clutch import K0ClutchParams
 from ..components.ivt import IvtParams
+from ..components.k0_clutch import K0ClutchParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
