@@ -10,6 +10,7 @@ import pytest
 
 import hevsim
 from hevsim import load_vehicle
+from hevsim.architectures.p2_at import SOC_STOP_MARGIN
 from hevsim.core import layout as L
 from hevsim.cycles import DriveCycle
 from hevsim.errors import VehicleFileError
@@ -134,9 +135,11 @@ def test_an_engine_start_at_rest_cranks_through_a_slipping_k0(vehicle):
     run at rest: the machine spins its shaft up, K0 slips at the start torque, the engine
     fires above its start speed and K0 locks; the start is counted and the slip loss booked."""
     cycle = DriveCycle(np.array([0.0, 30.0]), np.zeros(2), name="stand", source="test")
-    low = vehicle.supervisor.idle_stop_min_soc + 0.0005  # about 7 s of the accessory's draw
-    cfg = SimulationConfig(soc_correction="none", initial_soc=low, log_interval_s=0.01)
-    r = simulate(vehicle, cycle, cfg)
+    # a 0.2 Ah battery: the accessory draws it below the idle-stop SOC in about 10 s
+    small = vehicle.with_updates({"battery.capacity_ah": 0.2})
+    start_soc = vehicle.supervisor.idle_stop_min_soc + SOC_STOP_MARGIN + 0.003
+    cfg = SimulationConfig(soc_correction="none", initial_soc=start_soc, log_interval_s=0.01)
+    r = simulate(small, cycle, cfg)
     s, d = r.summary, r.data
     assert s["engine_starts"] >= 1
     assert s["k0_locks"] >= 1
@@ -147,12 +150,15 @@ def test_an_engine_start_at_rest_cranks_through_a_slipping_k0(vehicle):
     # still be above it at the first samples)
     assert 0.5 * share < np.median(d["k0_engagement"][crank]) < 1.2 * share
     # afterwards the engine idles on the locked K0 and charges the battery
-    end = d["time_s"] > 25.0
+    locked = d["clutch_locked"] > 0.5
+    t_lock = d["time_s"][np.argmax(locked[1:] & ~locked[:-1]) + 1]
+    assert t_lock > 5.0
+    after = (d["time_s"] > t_lock) & (d["time_s"] < t_lock + 0.3)
     np.testing.assert_allclose(
-        d["engine_shaft_speed_rad_s"][end], d["engine_speed_rad_s"][end], atol=1e-6
+        d["engine_shaft_speed_rad_s"][after], d["engine_speed_rad_s"][after], atol=1e-6
     )
-    assert np.all(d["fuel_rate_kg_s"][end] > 0.0)
-    assert s["soc_final"] > vehicle.supervisor.idle_stop_min_soc
+    assert np.all(d["fuel_rate_kg_s"][after] > 0.0)
+    assert d["soc"][after][-1] > d["soc"][after][0]  # charging once the machine is released
 
 
 def test_standing_still_above_the_idle_stop_soc_burns_no_fuel(vehicle):

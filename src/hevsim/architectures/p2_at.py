@@ -134,6 +134,8 @@ ECMS_HYSTERESIS = 0.15
 #: the engine runs (stays off) at least this long before it stops (starts) again [s]
 ENGINE_MIN_ON_S = 6.0
 ENGINE_MIN_OFF_S = 2.0
+#: SOC hysteresis of idle stop: the engine that had to run stops this far above [-]
+SOC_STOP_MARGIN = 0.02
 #: a coast (accelerator released, no brake) this long stops a running engine [s]
 ENGINE_COAST_STOP_S = 2.0
 #: electric drive uses at most this share of the machine's torque window (reserve to crank)
@@ -278,12 +280,15 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
 
     p_dis, p_chg = battery_power_limits(p, tab, soc)
     t_m_min, t_m_max = isa_limits(p, tab, w_m_pos, p_dis, p_chg)
-    s_factor = clip(p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc), S_MIN, S_MAX)
-    cs[L.C_ECMS_S] = s_factor
     phase = cs[C_P2_PHASE]
     cs[L.C_ENGINE_TIMER] += dt
+    s_factor = clip(p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc), S_MIN, S_MAX)
+    cs[L.C_ECMS_S] = s_factor
+
     timer = cs[L.C_ENGINE_TIMER]
-    may_stop = p[L.P_IDLE_STOP] > 0.5 and soc > p[L.P_SOC_LOW]
+    # a running engine stops only SOC_STOP_MARGIN above the SOC below which it must run
+    soc_low = p[L.P_SOC_LOW] + (SOC_STOP_MARGIN if phase == PHASE_ON else 0.0)
+    may_stop = p[L.P_IDLE_STOP] > 0.5 and soc > soc_low
 
     # --- what ECMS wants: electric drive or the best split of the running engine
     w_eval = w_m_pos if w_m_pos > idle else idle
