@@ -216,3 +216,37 @@ def test_compare_runs_the_hybrid_beside_its_conventional_counterpart(vehicle):
     assert rows[0]["vehicle"] == VEHICLE
     assert all(np.isfinite(r["shifts_per_km"]) for r in rows)
     assert rows[0]["consumption"] < rows[1]["consumption"]
+
+
+SHORT_CSV = "time_s,speed_km_h\n0,0\n5,0\n20,50\n35,50\n50,0\n60,0\n"
+
+
+def test_a_tiny_sweep_of_the_k0_start_torque_and_the_machine(tmp_path):
+    from hevsim.sweeps import run_sweep
+
+    (tmp_path / "short60.csv").write_text(SHORT_CSV)
+    spec_path = tmp_path / "sweep.toml"
+    spec_path.write_text(
+        f'name = "p2"\nvehicle = "{VEHICLE}"\ncycles = ["short60.csv"]\nmethod = "list"\n'
+        'outputs = ["fuel_l_per_100km", "shifts_per_km", "engine_starts"]\n\n[parameters]\n'
+        '"isa.max_power_motoring_w" = { values = [20000.0, 35000.0] }\n'
+    )
+    table = run_sweep(spec_path, tmp_path / "out", workers=1, progress=False).table
+    assert list(table["status"]) == ["ok", "ok"]
+    assert all(np.isfinite(table["fuel_l_per_100km"]))
+    assert all(np.isfinite(table["shifts_per_km"]))
+
+
+def test_cli_run_and_compare(tmp_path):
+    from typer.testing import CliRunner
+
+    from hevsim.cli import app
+
+    csv = tmp_path / "short60.csv"
+    csv.write_text(SHORT_CSV)
+    out = CliRunner().invoke(app, ["run", "-v", VEHICLE, "--cycle", str(csv)])
+    assert out.exit_code == 0, out.output
+    assert "engine starts, K0 locks" in out.output and "gear shifts" in out.output
+    out = CliRunner().invoke(app, ["compare", VEHICLE, "cx5_at", "--cycle", str(csv)])
+    assert out.exit_code == 0, out.output
+    assert VEHICLE in out.output and "cx5_at" in out.output

@@ -161,6 +161,14 @@ class Result:
                 ("engine fuelled time", f"{s['engine_fuelled_time_s']:.1f}", "s"),
                 ("fuel-cut time", f"{s['fuel_cut_time_s']:.1f}", "s"),
             ]
+        if "shifts_per_km" in s:  # a stepped gearbox
+            rows.append(
+                ("gear shifts", f"{s['gear_shifts']:.0f} ({s['shifts_per_km']:.1f}/km)", "")
+            )
+        if "k0_locks" in s:  # a P2 hybrid: starts through its disconnect clutch
+            rows.append(
+                ("engine starts, K0 locks", f"{s['engine_starts']:.0f}, {s['k0_locks']:.0f}", "")
+            )
         source = "fuel" if "fuel_kg" in s else "battery energy"
         rows.append(
             ("audit residual", f"{100 * s['audit_residual_fraction']:.4f}", f"% of {source}")

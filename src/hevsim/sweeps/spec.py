@@ -139,6 +139,11 @@ SUMMARY_KEYS = frozenset(
         # stepped automatics
         "gear_shifts",
         "shifts_per_km",
+        # P2 hybrids: engine starts through the disconnect clutch K0
+        "engine_starts",
+        "engine_stops",
+        "k0_locks",
+        "k0_unlocks",
         # the driver (issue 13): pedal changes, braking against the powertrain
         "accelerator_to_brake_switches",
         "brake_energy_while_driving_j",
