@@ -54,13 +54,13 @@ def test_ftp75_audit_closes_with_the_k0_terms(ftp75):
 
 
 def test_ftp75_engine_starts_through_k0_are_counted(ftp75):
-    """The engine stops and restarts many times; each start that cranks a stopped engine
-    ends with K0 locking (the lock count follows), and no start is lost: starts and stops
-    differ by at most one."""
+    """The engine stops and restarts many times; each start cranks a stopped engine through
+    a slipping K0 and ends with K0 locking (a stop followed by a restart while the engine
+    still spins is a re-engagement, not a start: stops outnumber starts)."""
     s = ftp75.summary
     assert s["engine_starts"] >= 20
-    assert abs(s["engine_starts"] - s["engine_stops"]) <= 1
-    assert s["k0_locks"] >= 20
+    assert s["engine_starts"] <= s["engine_stops"] + 1
+    assert s["k0_locks"] >= s["engine_starts"]
     mode = ftp75.data["mode"]
     assert np.count_nonzero(mode == L.MODE_CRANKING) > 0
 

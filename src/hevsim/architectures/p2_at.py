@@ -118,6 +118,7 @@ from .p1_ivt import pack_battery_of, pack_hybrid_settings, pack_isa_of
 #: the SCU's own controller memory (after the shift schedule's C_ARCH + 0 .. 3)
 C_P2_PHASE = L.C_ARCH + 4  # PHASE_* below
 C_P2_FUELLED = L.C_ARCH + 5  # 1 once a cranked engine has been fuelled
+C_P2_CRANKED = L.C_ARCH + 6  # 1 when the start began with the engine stopped
 
 #: the engine's phases (ON is 0: a run starts with the engine idling and K0 locked)
 PHASE_ON = 0.0
@@ -321,13 +322,16 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     elif phase == PHASE_OFF and want:
         phase = PHASE_CRANKING
         cs[C_P2_FUELLED] = 0.0
+        # a start counts when it cranks a stopped engine; one still spinning down from its
+        # stop is only re-engaged
+        cs[C_P2_CRANKED] = 1.0 if w_e < p[L.P_ENGINE_START_SPEED] else 0.0
     if phase == PHASE_CRANKING:
         if w_e >= p[L.P_ENGINE_START_SPEED]:
             cs[C_P2_FUELLED] = 1.0
         if cs[C_P2_FUELLED] > 0.5 and locked:
             phase = PHASE_ON
             cs[L.C_ENGINE_TIMER] = 0.0
-            status[L.S_ENGINE_STARTS] += 1.0
+            status[L.S_ENGINE_STARTS] += cs[C_P2_CRANKED]
     cs[C_P2_PHASE] = phase
     cs[L.C_ENGINE_RUNNING] = 1.0 if phase == PHASE_ON else 0.0
 
