@@ -250,3 +250,21 @@ def test_cli_run_and_compare(tmp_path):
     out = CliRunner().invoke(app, ["compare", VEHICLE, "cx5_at", "--cycle", str(csv)])
     assert out.exit_code == 0, out.output
     assert VEHICLE in out.output and "cx5_at" in out.output
+
+
+def test_road_load_is_the_least_squares_fit_of_the_epa_target_coefficients(vehicle):
+    """C_rr and C_d A in the file reproduce the EPA's target road load of the test vehicle
+    (A 27.860 lbf, B 0.1895 lbf/mph, C 0.02729 lbf/mph2) over 0-130 km/h: it is their
+    least-squares fit, so no other pair does better."""
+    lbf_n, mph_m_s = 4.4482216152605, 0.44704
+    v = np.linspace(0.0, 130.0 / 3.6, 131)
+    epa = (27.860 + 0.1895 * v / mph_m_s + 0.02729 * (v / mph_m_s) ** 2) * lbf_n
+    body = vehicle.body
+    f0 = body.rolling_resistance_coefficient * vehicle.test_mass_kg * body.gravity_m_s2
+    f2 = 0.5 * body.air_density_kg_m3 * body.drag_coefficient * body.frontal_area_m2
+    model = f0 + f2 * v**2
+    assert np.max(np.abs(model - epa)) < 15.0  # N, against 124-1020 N
+    fit, *_ = np.linalg.lstsq(np.column_stack([np.ones_like(v), v**2]), epa, rcond=None)
+    np.testing.assert_allclose([f0, f2], fit, rtol=5e-3)
+    assert vehicle.test_mass_kg == pytest.approx(5250 * 0.45359237, abs=0.05)  # EPA ETW
+    assert vehicle.gearbox.final_drive_ratio == 3.58  # EPA axle ratio
