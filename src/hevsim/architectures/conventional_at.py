@@ -131,17 +131,16 @@ def scheduled_gear(cs, p, tab, v, pedal, dt):
 
 
 @kernel
-def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
-    """Supervisory controller (8 ms): engine torque, gear, lock-up and brake requests."""
+def automatic_demand(cs, x, acc, p, tab, dt, t_out_dem):
+    """Gear (the schedule), lock-up, and the torque [N m] the input shaft must give the
+    impeller for the gearbox output torque ``t_out_dem``: through the ratio the gearbox is at
+    (from its speed sensors; the commanded gear while slow), then through the converter,
+    multiplied by its torque ratio while open, one to one when locked up. Returns (gear,
+    lock-up wanted, input torque, ratio, lock-up share, turbine torque for the TCU)."""
     v = x[L.X_VEHICLE_SPEED]
     w = x[L.X_INPUT_SPEED]
     w_t = x[L.X_TURBINE_SPEED]
-    k = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
-    w_out = k * v
-    t_wheel_dem, p_wheel_dem, t_brake_dem, a_dem, t_out_dem = driver_demand(
-        p, tab, acc, brk, v, grade
-    )
-    filter_demand(cs, p, p_wheel_dem, acc, dt)
+    w_out = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v
     cs[C_PEDAL_FILT] += (acc - cs[C_PEDAL_FILT]) * dt / (p[P_PEDAL_FILTER_TAU] + dt)
     pedal = cs[C_PEDAL_FILT]
     gear = scheduled_gear(cs, p, tab, v, pedal, dt)
@@ -149,22 +148,36 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     if gear >= p[P_LOCKUP_MIN_GEAR] and v >= p[P_LOCKUP_MIN_SPEED]:
         if pedal <= p[P_LOCKUP_MAX_PEDAL]:
             lockup = 1.0
-
-    # the ratio the gearbox is at, from its speed sensors (the commanded gear while slow)
     g = gear_ratio(p, tab, gear)
     if w_out > 1.0:
         g = w_t / w_out
     t_p, t_tc = converter_torques(p, tab, w, w_t)
     c_lu = x[L.X_CLUTCH]
     t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w - w_t) * p[P_LOCKUP_INV_SLIP])
-    w_acc = w if w > p[L.P_SPEED_REG_ENGINE] else p[L.P_SPEED_REG_ENGINE]
-    t_acc = p[L.P_ACCESSORY_MECH_POWER] / w_acc
-    # torque into the gearbox that gives the demanded output torque, then through the
-    # converter: multiplied by its torque ratio while open, one to one when locked up
     t_turbine_dem = t_out_dem / g
     tr = t_tc / t_p if t_p > 1.0 and t_tc > 0.0 else 1.0
     share_lu = c_lu if c_lu < 1.0 else 1.0
-    t_engine_req = t_turbine_dem * (share_lu + (1.0 - share_lu) / tr) + t_acc
+    t_in_dem = t_turbine_dem * (share_lu + (1.0 - share_lu) / tr)
+    return gear, lockup, t_in_dem, g, share_lu, t_tc + t_lu
+
+
+@kernel
+def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
+    """Supervisory controller (8 ms): engine torque, gear, lock-up and brake requests."""
+    v = x[L.X_VEHICLE_SPEED]
+    w = x[L.X_INPUT_SPEED]
+    k = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
+    w_out = k * v
+    t_wheel_dem, p_wheel_dem, t_brake_dem, a_dem, t_out_dem = driver_demand(
+        p, tab, acc, brk, v, grade
+    )
+    filter_demand(cs, p, p_wheel_dem, acc, dt)
+    gear, lockup, t_in_dem, g, share_lu, t_turbine = automatic_demand(
+        cs, x, acc, p, tab, dt, t_out_dem
+    )
+    w_acc = w if w > p[L.P_SPEED_REG_ENGINE] else p[L.P_SPEED_REG_ENGINE]
+    t_acc = p[L.P_ACCESSORY_MECH_POWER] / w_acc
+    t_engine_req = t_in_dem + t_acc
 
     mode = L.MODE_TRACTION
     fuel_on = 1.0
@@ -192,7 +205,7 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     )
     r[L.R_GEAR] = gear
     r[L.R_LOCKUP] = lockup
-    r[L.R_TURBINE_TORQUE] = t_tc + t_lu
+    r[L.R_TURBINE_TORQUE] = t_turbine
     r[L.R_OUTPUT_SPEED] = w_out
 
 

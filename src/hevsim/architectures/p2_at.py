@@ -26,11 +26,7 @@ import numpy as np
 from ..components.automatic_kernels import AUDIT_TERMS as AT_AUDIT
 from ..components.automatic_kernels import LOG_CHANNELS as AT_LOG
 from ..components.automatic_kernels import (
-    P_LOCKUP_CAPACITY,
-    P_LOCKUP_INV_SLIP,
     automatic_dynamics,
-    converter_torques,
-    gear_ratio,
     shift_events,
     shift_torque_reduction,
     tcu_step,
@@ -93,19 +89,14 @@ from ..controllers.supervisor_kernels import (
 )
 from ..core import layout as L
 from ..core.assemble import template
-from ..core.interp import clip, sat_unit
+from ..core.interp import clip
 from ..core.jit import inline_kernel, kernel
 from .base import Architecture, set_tolerances
 from .conventional_at import (
-    C_PEDAL_FILT,
     ENVELOPE_SPEED_GRID_M_S,
-    P_LOCKUP_MAX_PEDAL,
-    P_LOCKUP_MIN_GEAR,
-    P_LOCKUP_MIN_SPEED,
-    P_PEDAL_FILTER_TAU,
+    automatic_demand,
     pack_converter_of,
     pack_gearbox_of,
-    scheduled_gear,
     wheel_torque_envelope_n_m,
 )
 from .conventional_at import _initial_state as at_initial_state
@@ -225,34 +216,6 @@ def ecms_best_split(p, tab, w, t_need, t_m_min, t_m_max, s_factor):
 
 
 @kernel
-def p2_demand(cs, x, acc, p, tab, dt, t_out_dem):
-    """Gear (schedule), lock-up, and the torque [N m] the machine shaft must give the
-    impeller for the demanded gearbox output torque, with the TCU's bus values; returns
-    (gear, lock-up wanted, input-shaft torque demand, ratio, lock-up share, turbine torque)."""
-    v = x[L.X_VEHICLE_SPEED]
-    w_m = x[L.X_INPUT_SPEED]
-    w_t = x[L.X_TURBINE_SPEED]
-    w_out = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v
-    cs[C_PEDAL_FILT] += (acc - cs[C_PEDAL_FILT]) * dt / (p[P_PEDAL_FILTER_TAU] + dt)
-    pedal = cs[C_PEDAL_FILT]
-    gear = scheduled_gear(cs, p, tab, v, pedal, dt)
-    lockup = 0.0
-    if gear >= p[P_LOCKUP_MIN_GEAR] and v >= p[P_LOCKUP_MIN_SPEED]:
-        if pedal <= p[P_LOCKUP_MAX_PEDAL]:
-            lockup = 1.0
-    g = gear_ratio(p, tab, gear)
-    if w_out > 1.0:
-        g = w_t / w_out
-    t_p, t_tc = converter_torques(p, tab, w_m, w_t)
-    c_lu = x[L.X_CLUTCH]
-    t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w_m - w_t) * p[P_LOCKUP_INV_SLIP])
-    tr = t_tc / t_p if t_p > 1.0 and t_tc > 0.0 else 1.0
-    share_lu = c_lu if c_lu < 1.0 else 1.0
-    t_in_dem = t_out_dem / g * (share_lu + (1.0 - share_lu) / tr)
-    return gear, lockup, t_in_dem, g, share_lu, t_tc + t_lu
-
-
-@kernel
 def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     """Supervisory controller of the P2 hybrid (8 ms) — ours.
 
@@ -277,7 +240,9 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         p, tab, acc, brk, v, grade
     )
     filter_demand(cs, p, p_wheel_dem, acc, dt)
-    gear, lockup, t_in_dem, g, share_lu, t_turbine = p2_demand(cs, x, acc, p, tab, dt, t_out_dem)
+    gear, lockup, t_in_dem, g, share_lu, t_turbine = automatic_demand(
+        cs, x, acc, p, tab, dt, t_out_dem
+    )
 
     p_dis, p_chg = battery_power_limits(p, tab, soc)
     t_m_min, t_m_max = isa_limits(p, tab, w_m_pos, p_dis, p_chg)
