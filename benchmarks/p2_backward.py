@@ -1,0 +1,146 @@
+"""A backward (quasi-static) calculation of the P2 hybrid on the forward run's own maps, beside
+the forward run: the cycle's speed at 1 s steps gives the wheel torque; the schedule's gear at
+light pedal, a locked converter and the gear and final-drive efficiencies take it to the machine
+shaft; at each step the same equivalent-consumption choice as the forward SCU (electric drive or
+the best of 17 engine-torque splits, ``fuel + s P_elec / LHV``) picks the engine and machine
+torques, regeneration takes what the machine's envelope allows, and the equivalence factor ``s``
+is found by bisection so that the battery ends where it started (charge sustaining, so no SOC
+correction is needed). No dynamics, no start costs, no converter slip, no shift losses, no
+hysteresis: the difference to the forward figure is what the forward plant and its real-time
+controllers cost on the same maps.
+
+Run from the repository root::
+
+    PYTHONPATH=src python benchmarks/p2_backward.py [cycles ...]
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+import hevsim  # noqa: E402
+from hevsim.components import maps  # noqa: E402
+from hevsim.controllers.tables import uniform_interp2  # noqa: E402
+from hevsim.optimal.dp import _steps  # noqa: E402
+from hevsim.sim.config import SimulationConfig  # noqa: E402
+from hevsim.sim.pack import pack  # noqa: E402
+from hevsim.units import km_per_l_to_mpg_us  # noqa: E402
+
+N_SPLIT = 16
+#: battery round trip taken as a constant efficiency each way (assumed, for the balance only)
+BATTERY_EFFICIENCY = 0.95
+
+
+def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float):
+    """(fuel [kg], net battery chemical energy [J], distance [m]) of the backward run at
+    equivalence factor ``s_factor``."""
+    cycle = hevsim.load_cycle(cycle_name)
+    run = pack(vehicle, cycle, SimulationConfig())
+    p = run.p
+    from hevsim.core import layout as L
+
+    em = maps.engine_map(vehicle.engine)
+    im = maps.isa_map(vehicle.isa)
+    gb = vehicle.gearbox
+    _, _, v, accel, sin_g, cos_g = _steps(cycle, 1.0)
+    r_w = vehicle.body.wheel_radius_m
+    m_eq = p[L.P_EQUIVALENT_MASS]
+    f_road = (
+        p[L.P_CRR] * p[L.P_MASS] * p[L.P_GRAVITY] * cos_g * (v > 0.05)
+        + p[L.P_DRAG_AREA] * v * v
+        + p[L.P_MASS] * p[L.P_GRAVITY] * sin_g
+    )
+    t_wheel = (m_eq * accel + f_road) * r_w
+    # the schedule's gear at light pedal
+    gear = np.ones_like(v, dtype=int)
+    for v_up in vehicle.shift_schedule.upshift_light_km_h:
+        gear += (3.6 * v > v_up).astype(int)
+    ratio = np.asarray(gb.gear_ratios)[gear - 1]
+    eta_g = np.asarray(gb.gear_efficiencies)[gear - 1]
+    eta_fd = gb.final_drive_efficiency
+    w = ratio * gb.final_drive_ratio / r_w * v
+    t_in = np.where(
+        t_wheel > 0.0,
+        t_wheel / (gb.final_drive_ratio * eta_fd * ratio * eta_g),
+        t_wheel * eta_fd * eta_g / (gb.final_drive_ratio * ratio),
+    )
+    t_in += gb.spin_loss_torque_n_m * (w > 1.0)
+    t_mot = np.interp(w, im.speed_grid_rad_s, im.max_torque_motoring_n_m)
+    t_gen = np.interp(w, im.speed_grid_rad_s, im.max_torque_generating_n_m)
+    lhv = em.fuel_lhv_j_kg
+
+    def loss(wq, tq):
+        return uniform_interp2(im.loss_power_w, im.speed_grid_rad_s, im.torque_grid_n_m, wq, tq)
+
+    def fuel(wq, tq):
+        rate = uniform_interp2(em.fuel_rate_kg_s, em.speed_grid_rad_s, em.torque_grid_n_m, wq, tq)
+        return np.maximum(rate, 0.0)
+
+    moving = v > 0.05
+    # regeneration (and coasting) below zero input torque: the machine alone, within its window
+    t_m = np.where(t_in < 0.0, np.maximum(t_in, -t_gen), 0.0)
+    fuel_rate = np.zeros_like(v)
+    # traction: electric drive against the splits of the engine running at the shaft's speed
+    traction = (t_in > 0.0) & moving
+    w_e = np.maximum(w, em.idle_speed_rad_s)
+    full = np.interp(w_e, em.speed_grid_rad_s, em.full_load_torque_n_m)
+    best_cost = np.where(t_in <= t_mot, s_factor * (t_in * w + loss(w, t_in)) / lhv, np.inf)
+    best_te = np.zeros_like(v)
+    for i in range(N_SPLIT + 1):
+        t_e = full * i / N_SPLIT
+        t_mi = t_in - t_e
+        ok = (t_mi >= -t_gen) & (t_mi <= t_mot)
+        cost = fuel(w_e, t_e) + s_factor * (t_mi * w_e + loss(w_e, t_mi)) / lhv
+        better = ok & (cost < best_cost)
+        best_cost = np.where(better, cost, best_cost)
+        best_te = np.where(better, t_e, best_te)
+    engine = traction & (best_te > 0.0)
+    t_m = np.where(traction, t_in - best_te, t_m)
+    w_m = np.where(engine, w_e, w)
+    fuel_rate = np.where(engine, fuel(w_e, best_te), 0.0)
+    p_elec = np.where(moving, t_m * w_m + loss(w_m, t_m), 0.0) + p[L.P_ACCESSORY_ELEC_POWER]
+    chem = np.where(p_elec > 0.0, p_elec / BATTERY_EFFICIENCY, p_elec * BATTERY_EFFICIENCY)
+    distance = float(np.sum(v))
+    return float(np.sum(fuel_rate)), float(np.sum(chem)), distance
+
+
+def charge_sustaining(vehicle, cycle_name: str):
+    """Backward fuel [kg] and distance [m] at the ``s`` that balances the battery."""
+    lo, hi = 0.5, 8.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        _, chem, _ = backward_fuel_kg(vehicle, cycle_name, mid)
+        # a higher s charges more: the battery's net draw falls
+        lo, hi = (mid, hi) if chem > 0.0 else (lo, mid)
+    fuel_kg, chem, distance = backward_fuel_kg(vehicle, cycle_name, 0.5 * (lo + hi))
+    return fuel_kg, distance, 0.5 * (lo + hi), chem
+
+
+def main(argv: list[str]) -> int:
+    cycles = argv or ["ftp75", "hwfet"]
+    vehicle = hevsim.load_vehicle("explorer_hev")
+    density = maps.engine_map(vehicle.engine).fuel_density_kg_l
+    head = ("cycle", "forward mpg (SOC-corr.)", "backward mpg", "s", "forward/backward")
+    print(f"{head[0]:8} {head[1]:>24} {head[2]:>13} {head[3]:>5} {head[4]:>17}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for cycle in cycles:
+            fwd = hevsim.simulate(vehicle, cycle, SimulationConfig(on_trace_miss="ignore")).summary
+            fwd_mpg = km_per_l_to_mpg_us(fwd["fuel_economy_corrected_km_per_l"])
+            fuel_kg, distance_m, s_factor, _ = charge_sustaining(vehicle, cycle)
+            bwd_mpg = km_per_l_to_mpg_us(distance_m / 1000.0 / (fuel_kg / density))
+            print(
+                f"{cycle:8} {fwd_mpg:24.2f} {bwd_mpg:13.2f} {s_factor:5.2f} "
+                f"{fwd_mpg / bwd_mpg:17.3f}"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
