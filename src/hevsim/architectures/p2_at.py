@@ -84,7 +84,6 @@ from ..controllers.driver_kernels import driver_step
 from ..controllers.supervisor_kernels import (
     driver_demand,
     filter_demand,
-    fuel_cut_allowed,
     write_requests,
 )
 from ..core import layout as L
@@ -353,10 +352,11 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             elif t_m_req < -1.0:
                 mode = L.MODE_CHARGE
         else:
-            # overrun with the engine kept running (low SOC): fuel cut, engine dragged
+            # overrun with the engine running (until it stops, or kept for a low SOC): fuel
+            # cut at once, the engine dragged on K0 (the ECU resumes the fuel below its
+            # resume speed); the machine adds only what the engine's drag does not give
             mode = L.MODE_OVERRUN
-            if fuel_cut_allowed(cs, p, w_e, brk):
-                fuel_on = 0.0
+            fuel_on = 0.0
             t_m_req = t_m_req - t_drag
     write_requests(
         r, t_engine_req, 0.0, t_brake_req, t_m_req, fuel_on, engine_on, idle, p_wheel_dem, mode
