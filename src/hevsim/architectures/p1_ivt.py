@@ -16,7 +16,7 @@ from ..components import maps
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
-from ..components.battery_kernels import battery_flows, battery_power_limits, pack_battery
+from ..components.battery_kernels import battery_power_limits, pack_battery
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
 from ..components.body_kernels import bcu_step
 from ..components.engine_kernels import AUDIT_TERMS as ENGINE_AUDIT
@@ -31,8 +31,7 @@ from ..components.isa_kernels import LOG_CHANNELS as ISA_LOG
 from ..components.isa_kernels import STATES as ISA_STATES
 from ..components.isa_kernels import (
     isa_limits,
-    machine_lag_and_audit,
-    machine_loss_power,
+    machine_on_battery,
     mcu_step,
     pack_machine,
 )
@@ -81,19 +80,9 @@ def derivatives(x, u, p, tab, dx, aux):
     vehicle, which the road load and the brakes resist.
     """
     w, fade_w, t_engine, t_accessory = engine_on_shaft(x, u, p, tab, dx, aux)
-    w_pos = w if w > 0.0 else 0.0
-    t_isa = x[L.X_ISA_TORQUE]
-    p_isa_loss_w = machine_loss_power(p, tab, w_pos, t_isa)
-    p_isa_w = t_isa * w + p_isa_loss_w
-    p_batt_w = p_isa_w + p[L.P_ACCESSORY_ELEC_POWER]
-    current_a, v_term = battery_flows(x, p, tab, dx, p_batt_w)
+    t_isa = machine_on_battery(x, u, p, tab, dx, aux, w)
     shaft_to_vehicle(x, u, p, tab, dx, aux, t_engine + t_isa - t_accessory, fade_w)
-    machine_lag_and_audit(x, u, p, dx, w, t_isa, p_isa_w, p_isa_loss_w)
     dx[L.X_E_ACCESSORY] = t_accessory * w + p[L.P_ACCESSORY_ELEC_POWER]
-    aux[L.A_ISA_ELEC_POWER] = p_isa_w
-    aux[L.A_BATTERY_POWER] = p_batt_w
-    aux[L.A_BATTERY_CURRENT] = current_a
-    aux[L.A_BATTERY_VOLTAGE] = v_term
 
 
 @kernel

@@ -35,7 +35,7 @@ from ..components.automatic_kernels import (
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
-from ..components.battery_kernels import battery_flows, battery_power_limits
+from ..components.battery_kernels import battery_power_limits
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
 from ..components.body_kernels import (
     bcu_step,
@@ -62,8 +62,8 @@ from ..components.isa_kernels import LOG_CHANNELS as ISA_LOG
 from ..components.isa_kernels import STATES as ISA_STATES
 from ..components.isa_kernels import (
     isa_limits,
-    machine_lag_and_audit,
     machine_loss_power,
+    machine_on_battery,
     mcu_step,
 )
 from ..components.k0_clutch_kernels import AUDIT_TERMS as K0_AUDIT
@@ -157,12 +157,7 @@ def derivatives(x, u, p, tab, dx, aux):
     engine_lag_and_audit(x, u, p, dx, w_e, t_engine, fuel_kg_s)
     t_e_net = t_engine - t_accessory
 
-    w_m_pos = w_m if w_m > 0.0 else 0.0
-    t_m = x[L.X_ISA_TORQUE]
-    p_m_loss_w = machine_loss_power(p, tab, w_m_pos, t_m)
-    p_m_w = t_m * w_m + p_m_loss_w
-    p_batt_w = p_m_w + p[L.P_ACCESSORY_ELEC_POWER]
-    current_a, v_term = battery_flows(x, p, tab, dx, p_batt_w)
+    t_m = machine_on_battery(x, u, p, tab, dx, aux, w_m)
 
     v = x[L.X_VEHICLE_SPEED]
     f_roll, f_aero, f_grade = road_load_forces(p, v, u[L.U_GRADE_SIN], u[L.U_GRADE_COS])
@@ -174,16 +169,11 @@ def derivatives(x, u, p, tab, dx, aux):
     t_out, t_in, t_p = automatic_dynamics(x, u, p, tab, dx, t_shaft, f_res)
     t_k0 = k0_two_shafts(x, u, p, dx, t_e_net, t_k0_slip)
     body_lags_and_audit(x, u, p, dx, v, f_roll, f_aero, f_grade, f_brake)
-    machine_lag_and_audit(x, u, p, dx, w_m, t_m, p_m_w, p_m_loss_w)
     dx[L.X_E_ACCESSORY] = t_accessory * w_e + p[L.P_ACCESSORY_ELEC_POWER]
     aux[L.A_ENGINE_TORQUE] = t_engine
     aux[L.A_FUEL_RATE] = fuel_kg_s
     aux[L.A_CLUTCH_TORQUE] = t_out
     aux[L.A_RESISTANCE_FORCE] = f_res
-    aux[L.A_ISA_ELEC_POWER] = p_m_w
-    aux[L.A_BATTERY_POWER] = p_batt_w
-    aux[L.A_BATTERY_CURRENT] = current_a
-    aux[L.A_BATTERY_VOLTAGE] = v_term
     aux[L.A_K0_TORQUE] = t_k0
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from ..core import layout as L
 from ..core.interp import clip, lookup1, lookup2
 from ..core.jit import inline_kernel, kernel
-from .battery_kernels import battery_power_limits
+from .battery_kernels import battery_flows, battery_power_limits
 from .grids import grid_descriptor
 from .isa import IsaMap, IsaParams
 
@@ -58,6 +58,25 @@ def machine_lag_and_audit(x, u, p, dx, w, t_machine, p_elec_w, p_loss_w):
     dx[L.X_E_ISA_LOSS] = p_loss_w
     dx[L.X_E_ISA_MECHANICAL] = t_machine * w
     dx[L.X_E_REGEN] = -p_elec_w if p_elec_w < 0.0 else 0.0
+
+
+@inline_kernel
+def machine_on_battery(x, u, p, tab, dx, aux, w):
+    """The machine at shaft speed ``w`` [rad/s] with its lagged torque, and the battery that
+    feeds it and the electrical accessory: writes their derivatives, audit terms and sensors;
+    returns the machine's torque [N m]."""
+    w_pos = w if w > 0.0 else 0.0
+    t_machine = x[L.X_ISA_TORQUE]
+    p_loss_w = machine_loss_power(p, tab, w_pos, t_machine)
+    p_elec_w = t_machine * w + p_loss_w
+    p_batt_w = p_elec_w + p[L.P_ACCESSORY_ELEC_POWER]
+    current_a, v_term = battery_flows(x, p, tab, dx, p_batt_w)
+    machine_lag_and_audit(x, u, p, dx, w, t_machine, p_elec_w, p_loss_w)
+    aux[L.A_ISA_ELEC_POWER] = p_elec_w
+    aux[L.A_BATTERY_POWER] = p_batt_w
+    aux[L.A_BATTERY_CURRENT] = current_a
+    aux[L.A_BATTERY_VOLTAGE] = v_term
+    return t_machine
 
 
 @kernel
