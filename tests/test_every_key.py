@@ -61,7 +61,7 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "hev": [{}, {"supervisor.strategy": "rule_based"}, {"supervisor.idle_stop": False}],
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
-    "explorer_hev": [{}],
+    "explorer_hev": [{}, {"supervisor.idle_stop": False}],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step

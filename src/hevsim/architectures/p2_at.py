@@ -509,6 +509,9 @@ ARCHITECTURE = Architecture(
         "supervisor.engine_speed_rate_down_rpm_s",
         "supervisor.power_filter_s",
         "supervisor.engine_off_vehicle_speed_km_h",
+        # a running engine on overrun has its fuel cut at once; the ECU resumes it below
+        # fuel_resume_speed_rpm
+        "supervisor.fuel_cut_speed_rpm",
     ),
     fast_fidelity_refused="the lock-up clutch's slip loop (time constant about 1.5 ms) is "
     "unstable under a fixed 4 ms step (as conventional_at)",
