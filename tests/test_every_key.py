@@ -65,6 +65,7 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     # the power-split's minimum run time acts when the ECMS turns to electric drive while the
     # accelerator is held: on the walker only with cheap electricity (s0 = 1)
     "prius": [{}, {"split_supervisor.ecms_equivalence_factor": 1.0}],
+    "explorer_hev": [{}, {"supervisor.idle_stop": False}],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step

@@ -24,6 +24,9 @@ from hevsim.sim.pack import new_run_arrays, pack, run_compiled
 
 pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="kernels are plain Python")
 
+#: a built-in vehicle of each architecture
+ONE_PER_ARCHITECTURE = ("baseline", "hev", "bev", "cx5_at", "prius", "explorer_hev")
+
 #: entry points that allocate their arrays (once per run) and so keep reference counting
 ALLOCATING = {"run_kernel"}
 
@@ -47,7 +50,7 @@ def test_every_module_kernel_is_compiled_without_reference_counting():
     assert not with_nrt, f"compiled with reference counting: {with_nrt}"
 
 
-@pytest.mark.parametrize("vehicle_name", ["baseline", "hev", "bev", "cx5_at", "prius"])
+@pytest.mark.parametrize("vehicle_name", ONE_PER_ARCHITECTURE)
 def test_the_specialised_loop_counts_references_only_where_it_allocates(vehicle_name):
     vehicle = hevsim.load_vehicle(vehicle_name)
     kernels = vehicle.architecture.kernels(vehicle)
@@ -58,7 +61,7 @@ def test_the_specialised_loop_counts_references_only_where_it_allocates(vehicle_
         assert nrt is (base in ALLOCATING), f"{vehicle_name}: {name} has _nrt={nrt}"
 
 
-@pytest.mark.parametrize("vehicle_name", ["baseline", "hev", "bev", "cx5_at"])
+@pytest.mark.parametrize("vehicle_name", ONE_PER_ARCHITECTURE)
 def test_no_state_changes_above_what_the_architecture_integrates(vehicle_name):
     """States at and above ``Architecture.n_states`` are not integrated (they belong to other
     architectures): the plant must give them no derivative and start them at zero."""
@@ -80,5 +83,5 @@ def test_no_state_changes_above_what_the_architecture_integrates(vehicle_name):
 def test_every_architecture_is_checked():
     assert {
         v.architecture_name
-        for v in map(hevsim.load_vehicle, ("baseline", "hev", "bev", "cx5_at", "prius"))
+        for v in map(hevsim.load_vehicle, ONE_PER_ARCHITECTURE)
     } == (set(ARCHITECTURES))

@@ -154,6 +154,37 @@ def scheduled_gear(cs, p, tab, v, pedal, dt):
 
 
 @kernel
+def automatic_demand(cs, x, acc, p, tab, dt, t_out_dem):
+    """Gear (the schedule), lock-up, and the torque [N m] the input shaft must give the
+    impeller for the gearbox output torque ``t_out_dem``: through the ratio the gearbox is at
+    (from its speed sensors; the commanded gear while slow), then through the converter,
+    multiplied by its torque ratio while open, one to one when locked up. Returns (gear,
+    lock-up wanted, input torque, ratio, lock-up share, turbine torque for the TCU)."""
+    v = x[L.X_VEHICLE_SPEED]
+    w = x[L.X_INPUT_SPEED]
+    w_t = x[L.X_TURBINE_SPEED]
+    w_out = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v
+    cs[C_PEDAL_FILT] += (acc - cs[C_PEDAL_FILT]) * dt / (p[P_PEDAL_FILTER_TAU] + dt)
+    pedal = cs[C_PEDAL_FILT]
+    gear = scheduled_gear(cs, p, tab, v, pedal, dt)
+    lockup = 0.0
+    if gear >= p[P_LOCKUP_MIN_GEAR] and v >= p[P_LOCKUP_MIN_SPEED]:
+        if pedal <= p[P_LOCKUP_MAX_PEDAL]:
+            lockup = 1.0
+    g = gear_ratio(p, tab, gear)
+    if w_out > 1.0:
+        g = w_t / w_out
+    t_p, t_tc = converter_torques(p, tab, w, w_t)
+    c_lu = x[L.X_CLUTCH]
+    t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w - w_t) * p[P_LOCKUP_INV_SLIP])
+    t_turbine_dem = t_out_dem / g
+    tr = t_tc / t_p if t_p > 1.0 and t_tc > 0.0 else 1.0
+    share_lu = c_lu if c_lu < 1.0 else 1.0
+    t_in_dem = t_turbine_dem * (share_lu + (1.0 - share_lu) / tr)
+    return gear, lockup, t_in_dem, g, share_lu, t_tc + t_lu
+
+
+@kernel
 def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     """Supervisory controller (8 ms): engine torque, gear, lock-up and brake requests."""
     v = x[L.X_VEHICLE_SPEED]
@@ -165,29 +196,12 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         p, tab, acc, brk, v, grade
     )
     filter_demand(cs, p, p_wheel_dem, acc, dt)
-    cs[C_PEDAL_FILT] += (acc - cs[C_PEDAL_FILT]) * dt / (p[P_PEDAL_FILTER_TAU] + dt)
-    pedal = cs[C_PEDAL_FILT]
-    gear = scheduled_gear(cs, p, tab, v, pedal, dt)
-    lockup = 0.0
-    if gear >= p[P_LOCKUP_MIN_GEAR] and v >= p[P_LOCKUP_MIN_SPEED]:
-        if pedal <= p[P_LOCKUP_MAX_PEDAL]:
-            lockup = 1.0
-
-    # the ratio the gearbox is at, from its speed sensors (the commanded gear while slow)
-    g = gear_ratio(p, tab, gear)
-    if w_out > 1.0:
-        g = w_t / w_out
-    t_p, t_tc = converter_torques(p, tab, w, w_t)
-    c_lu = x[L.X_CLUTCH]
-    t_lu = c_lu * p[P_LOCKUP_CAPACITY] * sat_unit((w - w_t) * p[P_LOCKUP_INV_SLIP])
+    gear, lockup, t_in_dem, g, share_lu, t_turbine = automatic_demand(
+        cs, x, acc, p, tab, dt, t_out_dem
+    )
     w_acc = w if w > p[L.P_SPEED_REG_ENGINE] else p[L.P_SPEED_REG_ENGINE]
     t_acc = p[L.P_ACCESSORY_MECH_POWER] / w_acc
-    # torque into the gearbox that gives the demanded output torque, then through the
-    # converter: multiplied by its torque ratio while open, one to one when locked up
-    t_turbine_dem = t_out_dem / g
-    tr = t_tc / t_p if t_p > 1.0 and t_tc > 0.0 else 1.0
-    share_lu = c_lu if c_lu < 1.0 else 1.0
-    t_engine_req = t_turbine_dem * (share_lu + (1.0 - share_lu) / tr) + t_acc
+    t_engine_req = t_in_dem + t_acc
 
     mode = L.MODE_TRACTION
     fuel_on = 1.0
@@ -215,7 +229,7 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     )
     r[L.R_GEAR] = gear
     r[L.R_LOCKUP] = lockup
-    r[L.R_TURBINE_TORQUE] = t_tc + t_lu
+    r[L.R_TURBINE_TORQUE] = t_turbine
     if p[P_GB_KIND] > 0.5:
         # a launch clutch couples the engine rigidly: the torque it passes includes the
         # engine's inertia torque, so the TCU reads the engine's net torque request instead
@@ -335,14 +349,21 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def wheel_torque_envelope_n_m(engine, launch, gearbox, wheel_radius_m):
+def wheel_torque_envelope_n_m(engine, launch, gearbox, wheel_radius_m, machine=None):
     """Most wheel torque [N m] at each speed of :data:`ENVELOPE_SPEED_GRID_M_S`: the best
     gear at full load, below its launch speed the converter multiplying (``launch`` a
     :class:`TorqueConverterParams`) or the launch clutch slipping at the full-load launch
-    speed (a :class:`LaunchClutchParams`): what the full accelerator asks for."""
+    speed (a :class:`LaunchClutchParams`): what the full accelerator asks for. With an
+    electric ``machine`` on the impeller side (a P2 hybrid), its motoring envelope adds to
+    the engine's full load."""
     engine_map = maps.engine_map(engine)
     w_grid = engine_map.speed_grid_rad_s
     t_full = engine_map.full_load_torque_n_m
+    if machine is not None:
+        machine_map = maps.isa_map(machine)
+        t_full = t_full + np.interp(
+            w_grid, machine_map.speed_grid_rad_s, machine_map.max_torque_motoring_n_m
+        )
     w_max = engine.max_speed_rpm * RAD_S_PER_RPM
     if isinstance(launch, LaunchClutchParams):
         curves = None

@@ -46,7 +46,12 @@ X_MG1_TORQUE = 32  # MG1 torque on the sun, after its torque lag [N m]
 X_E_MG1_LOSS = 33  # MG1 and inverter losses
 X_E_PLANETARY_LOSS = 34  # planetary gear mesh loss
 X_E_MG1_KINETIC = 35  # kinetic energy of the sun and MG1 rotor, set at each communication point
-N_STATES = 36
+# P2 hybrid (appended): engine shaft apart from the motor shaft, disconnect clutch K0
+X_ENGINE_SPEED = 36  # engine crankshaft when K0 separates it from the motor shaft [rad/s]
+X_K0 = 37  # K0 engagement 0..1, after its actuator lag [-]
+X_E_K0_LOSS = 38  # K0 slip loss (and the kinetic energy lost when it locks)
+X_E_ENGINE_KINETIC = 39  # kinetic energy of the engine shaft, set at each communication point
+N_STATES = 40
 #: the paper's states (0 .. X_E_REGEN): an architecture without the stepped automatic's appended
 #: states integrates only these (``Architecture.n_states``)
 N_PAPER_STATES = X_E_REGEN + 1
@@ -68,7 +73,9 @@ A_RESISTANCE_FORCE = 10  # rolling + aero + grade + brakes [N]
 A_MG1_SPEED = 11  # sun and MG1 speed [rad/s]
 A_MG2_SPEED = 12  # MG2 speed [rad/s]
 A_MG1_ELEC_POWER = 13  # MG1 electrical power [W] (negative generating)
-N_AUX = 14
+# P2 hybrid (appended)
+A_K0_TORQUE = 14  # torque the K0 passes from the engine to the motor shaft [N m]
+N_AUX = 15
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
@@ -94,7 +101,10 @@ U_LOCKUP = 17  # converter lock-up clutch command 0..1 (DCT, AMT: the launch clu
 U_AMT_REENGAGE = 18  # share of the clutch re-engagement still to go, 1 -> 0 (0: none)
 # power-split (appended)
 U_MG1_TORQUE = 19  # MG1 torque command [N m]
-N_INPUTS = 20
+# P2 hybrid (appended); K0 locked or slipping is U_CLUTCH_LOCKED (the P2's clutch is K0)
+U_K0 = 20  # K0 engagement command 0..1
+U_K0_SIGN = 21  # sign of the K0 slip torque held over one interval while it slips
+N_INPUTS = 22
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -213,7 +223,7 @@ P_DRV_COAST_BAND = 107  # accelerator-loop output between -band and 0 coasts, no
 P_DRV_BRAKE_RATE = 108  # fastest rise of the brake pedal [1/s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
 P_ARCH = 109
-N_ARCH_PARAMS = 24  # raised from 16 for the DCT and AMT and the power-split
+N_ARCH_PARAMS = 32  # raised from 16 for the DCT and AMT, the power-split and the P2 hybrid
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
 P_TABLES = P_ARCH + N_ARCH_PARAMS
@@ -273,7 +283,9 @@ R_ENGINE_SPEED = 14  # measured engine speed [rad/s]
 R_INPUT_SPEED = 15  # measured gearbox input-shaft speed [rad/s]
 # power-split (appended)
 R_RING_TORQUE = 16  # torque wanted at the ring from MG1's reaction and MG2 together [N m]
-N_REQUESTS = 17
+# P2 hybrid (appended)
+R_K0 = 17  # disconnect clutch K0 engagement wanted 0..1
+N_REQUESTS = 18
 
 MODE_STANDSTILL = 0
 MODE_TRACTION = 1
@@ -284,6 +296,8 @@ MODE_CRANKING = 5
 MODE_REGEN = 6
 MODE_ASSIST = 7
 MODE_CHARGE = 8
+# P2 hybrid (appended)
+MODE_ELECTRIC = 9  # electric drive: K0 open, engine off
 
 # controller memory (integrators, filters, flags), one float64 array
 C_DRV_I_ACC = 0
@@ -374,7 +388,10 @@ L_LOCKUP = 30
 L_MG1_SPEED = 31
 L_MG1_TORQUE = 32
 L_MG2_SPEED = 33
-N_LOG = 34
+# P2 hybrid (appended)
+L_ENGINE_SHAFT_SPEED = 34
+L_K0 = 35
+N_LOG = 36
 
 LOG_CHANNELS = (
     ("time_s", "s", "simulation time"),
@@ -416,6 +433,13 @@ LOG_CHANNELS = (
     ("mg1_speed_rad_s", "rad/s", "MG1 (sun) speed of a power-split"),
     ("mg1_torque_n_m", "N m", "MG1 torque on the sun (negative generating at positive speed)"),
     ("mg2_speed_rad_s", "rad/s", "MG2 speed of a power-split (its torque is isa_torque_n_m)"),
+    # P2 hybrid (appended)
+    (
+        "engine_shaft_speed_rad_s",
+        "rad/s",
+        "engine crankshaft speed (P2: apart from the motor shaft)",
+    ),
+    ("k0_engagement", "-", "disconnect clutch K0 engagement 0..1"),
 )
 assert len(LOG_CHANNELS) == N_LOG
 
@@ -429,4 +453,5 @@ MODE_NAMES = {
     MODE_REGEN: "regenerative braking",
     MODE_ASSIST: "ISA assist",
     MODE_CHARGE: "charging",
+    MODE_ELECTRIC: "electric drive (K0 open)",
 }

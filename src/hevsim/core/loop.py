@@ -359,6 +359,8 @@ def run_segment(
             row[L.L_MG1_SPEED] = aux[L.A_MG1_SPEED]
             row[L.L_MG1_TORQUE] = x[L.X_MG1_TORQUE]
             row[L.L_MG2_SPEED] = aux[L.A_MG2_SPEED]
+            row[L.L_ENGINE_SHAFT_SPEED] = x[L.X_ENGINE_SPEED]
+            row[L.L_K0] = x[L.X_K0]
             n_logged += 1
         if step == n_steps:
             ls[LS_DONE] = 1.0

@@ -144,6 +144,10 @@ SUMMARY_KEYS = frozenset(
         "engine_starts_per_km",
         "mg1_limited_steps",
         "mg2_limited_steps",
+        # P2 hybrids: engine starts through the disconnect clutch K0
+        "engine_stops",
+        "k0_locks",
+        "k0_unlocks",
         # the driver (issue 13): pedal changes, braking against the powertrain
         "accelerator_to_brake_switches",
         "brake_energy_while_driving_j",

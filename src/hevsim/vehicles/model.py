@@ -51,6 +51,7 @@ from ..components.isa import IsaParams
 from ..components.ivt import IvtParams
 from ..components.launch_clutch import LaunchClutchParams
 from ..components.planetary import PlanetaryParams
+from ..components.k0_clutch import K0ClutchParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
@@ -195,6 +196,8 @@ class VehicleConfig(Params):
     mg1: IsaParams | None = None
     mg2: IsaParams | None = None
     split_supervisor: PowerSplitSupervisorParams | None = None
+    # P2 hybrid (architecture "p2_at"): the disconnect clutch; the machine is [isa]
+    k0_clutch: K0ClutchParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -239,7 +242,20 @@ class VehicleConfig(Params):
             return self
         if self.architecture_name == "power_split":
             return self._power_split_is_complete()
-        if self.architecture_name == "conventional_at":
+        if self.architecture_name == "p2_at":
+            if self.k0_clutch is None:
+                raise ValueError("a P2 hybrid needs [k0_clutch]")
+            if self.supervisor.strategy != "ecms":
+                raise ValueError(
+                    f"supervisor.strategy = {self.supervisor.strategy!r}: the P2 hybrid "
+                    "runs 'ecms' only"
+                )
+            if self.gearbox is not None and self.gearbox.kind != "automatic":
+                raise ValueError(
+                    f"gearbox.kind = {self.gearbox.kind!r}: the P2 hybrid is built with a "
+                    "torque-converter automatic only (a dual-clutch P2 is not built yet)"
+                )
+        if self.architecture_name in ("conventional_at", "p2_at"):
             for table in ("gearbox", "shift_schedule"):
                 if getattr(self, table) is None:
                     raise ValueError(f"a stepped gearbox needs [{table}]")
@@ -353,14 +369,19 @@ class VehicleConfig(Params):
                 "mg2.mass_kg": self.mg2.mass_kg,
                 "battery.mass_kg": self.battery.mass_kg,
             }
-        if self.architecture_name == "conventional_at":
+        if self.architecture_name in ("conventional_at", "p2_at"):
             launch = "torque_converter" if self.gearbox.is_automatic else "launch_clutch"
-            return {
+            parts = {
                 "body.glider_mass_kg": self.body.glider_mass_kg,
                 "engine.mass_kg": self.engine.mass_kg,
                 f"{launch}.mass_kg": getattr(self, launch).mass_kg,
                 "gearbox.mass_kg": self.gearbox.mass_kg,
             }
+            if self.k0_clutch is not None:
+                parts["k0_clutch.mass_kg"] = self.k0_clutch.mass_kg
+                parts["isa.mass_kg"] = self.isa.mass_kg
+                parts["battery.mass_kg"] = self.battery.mass_kg
+            return parts
         parts = {
             "body.glider_mass_kg": self.body.glider_mass_kg,
             "engine.mass_kg": self.engine.mass_kg,
