@@ -81,7 +81,6 @@ def test_no_state_changes_above_what_the_architecture_integrates(vehicle_name):
 
 
 def test_every_architecture_is_checked():
-    assert {
-        v.architecture_name
-        for v in map(hevsim.load_vehicle, ONE_PER_ARCHITECTURE)
-    } == (set(ARCHITECTURES))
+    assert {v.architecture_name for v in map(hevsim.load_vehicle, ONE_PER_ARCHITECTURE)} == (
+        set(ARCHITECTURES)
+    )

@@ -20,7 +20,7 @@ from ..core.jit import inline_kernel
 from ..units import RAD_S_PER_RPM
 from .k0_clutch import K0ClutchParams
 
-#: the K0's parameter slots (after the automatic's, its SCU's and the launch clutch's, P_ARCH + 19 ..)
+#: the K0's parameter slots (after the automatic's, its SCU's, the launch clutch's: P_ARCH + 19 ..)
 P_K0_CAPACITY = L.P_ARCH + 19  # [N m]
 P_K0_INV_TAU = L.P_ARCH + 20  # [1/s]
 P_K0_START_TORQUE = L.P_ARCH + 21  # [N m]

@@ -49,9 +49,9 @@ from ..components.engine import EngineParams
 from ..components.gearbox import GearboxParams
 from ..components.isa import IsaParams
 from ..components.ivt import IvtParams
+from ..components.k0_clutch import K0ClutchParams
 from ..components.launch_clutch import LaunchClutchParams
 from ..components.planetary import PlanetaryParams
-from ..components.k0_clutch import K0ClutchParams
 from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
