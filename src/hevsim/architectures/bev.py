@@ -70,6 +70,14 @@ def derivatives(x, u, p, tab, dx, aux):
     The machine's torque through the reduction drives the vehicle against the road load and
     the brakes; its electrical power and the accessory's are the battery's terminal power.
     """
+    electric_drive(x, u, p, tab, dx, aux, 0.0)
+
+
+@inline_kernel
+def electric_drive(x, u, p, tab, dx, aux, p_bus_w):
+    """The traction machine, the reduction and the vehicle, and the battery on the DC bus
+    with ``p_bus_w`` [W] more drawn from it (a series hybrid's generator: negative when it
+    delivers): writes their derivatives, audit terms and sensors."""
     v = x[L.X_VEHICLE_SPEED]
     k = p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS]
     w = k * v
@@ -77,7 +85,7 @@ def derivatives(x, u, p, tab, dx, aux):
     t_m = x[L.X_ISA_TORQUE]
     p_loss_w = machine_loss_power(p, tab, w_pos, t_m)
     p_elec_w = t_m * w + p_loss_w
-    p_batt_w = p_elec_w + p[L.P_ACCESSORY_ELEC_POWER]
+    p_batt_w = p_elec_w + p[L.P_ACCESSORY_ELEC_POWER] + p_bus_w
     current_a, v_term = battery_flows(x, p, tab, dx, p_batt_w)
     f_roll, f_aero, f_grade = road_load_forces(p, v, u[L.U_GRADE_SIN], u[L.U_GRADE_COS])
     f_brake = brake_force(p, x, v)
@@ -96,12 +104,27 @@ def derivatives(x, u, p, tab, dx, aux):
 
 
 @kernel
-def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
-    """Supervisory controller (8 ms): machine torque and friction brake torque."""
-    v = x[L.X_VEHICLE_SPEED]
+def regen_blend(p, tab, v, t_brake_dem, p_dis_w, p_chg_w, regen_max_w):
+    """Braking through the reduction: the machine generates as much of the demanded wheel
+    braking torque ``t_brake_dem`` as its envelope, the bus's power limits (``p_dis_w``,
+    ``p_chg_w``) and ``regen_max_w`` at the wheels allow; returns (machine torque, friction
+    brake torque) [N m]. Power flows back through the gear, so the wheels get G (2 - eta) |T_m|.
+    """
     fd = p[L.P_FINAL_DRIVE_RATIO]
     eta = p[L.P_FINAL_DRIVE_EFFICIENCY]
     k = fd * p[L.P_INV_WHEEL_RADIUS]
+    t_lo, t_hi = isa_limits(p, tab, k * v, p_dis_w, p_chg_w)
+    t_cap = regen_max_w / (k * v * (2.0 - eta))
+    t_lo = t_lo if t_lo > -t_cap else -t_cap
+    t_machine = clip(-t_brake_dem / (fd * (2.0 - eta)), t_lo, 0.0)
+    t_brake = t_brake_dem + fd * (2.0 - eta) * t_machine
+    return t_machine, (t_brake if t_brake > 0.0 else 0.0)
+
+
+@kernel
+def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
+    """Supervisory controller (8 ms): machine torque and friction brake torque."""
+    v = x[L.X_VEHICLE_SPEED]
     t_wheel_dem, p_wheel_dem, t_brake_dem, a_dem, t_machine_dem = driver_demand(
         p, tab, acc, brk, v, grade
     )
@@ -109,15 +132,8 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     t_brake = t_brake_dem
     mode = L.MODE_STANDSTILL if (v < 0.1 and acc <= 0.0) else L.MODE_TRACTION
     if brk > 0.0 and v > p[L.P_REGEN_MIN_SPEED]:
-        # braking through the gear: power flows back, so the wheels get G (2 - eta) |T_m|
         p_dis, p_chg = battery_power_limits(p, tab, x[L.X_SOC])
-        t_lo, t_hi = isa_limits(p, tab, k * v, p_dis, p_chg)
-        t_cap = p[P_REGEN_MAX_POWER] / (k * v * (2.0 - eta))
-        t_lo = t_lo if t_lo > -t_cap else -t_cap
-        t_machine = clip(-t_brake_dem / (fd * (2.0 - eta)), t_lo, 0.0)
-        t_brake = t_brake_dem + fd * (2.0 - eta) * t_machine
-        if t_brake < 0.0:
-            t_brake = 0.0
+        t_machine, t_brake = regen_blend(p, tab, v, t_brake_dem, p_dis, p_chg, p[P_REGEN_MAX_POWER])
         mode = L.MODE_REGEN
     write_requests(r, 0.0, 0.0, t_brake, t_machine, 0.0, 0.0, 0.0, p_wheel_dem, mode)
 

@@ -20,12 +20,9 @@ from ..components.body_kernels import (
 from ..components.engine_kernels import LOG_CHANNELS as ENGINE_LOG
 from ..components.engine_kernels import STATES as ENGINE_STATES
 from ..components.engine_kernels import (
-    accessory_torque,
     clamp_shaft_at_rest,
-    engine_lag_and_audit,
-    engine_torque_and_fuel,
+    engine_on_shaft,  # noqa: F401 (re-exported: the architectures import it from here)
     pack_engine,
-    shaft_fade,
 )
 from ..components.grids import grid_descriptor
 from ..components.ivt_kernels import LOG_CHANNELS as IVT_LOG
@@ -44,22 +41,6 @@ from ..core.assemble import template
 from ..core.jit import inline_kernel
 from ..units import RAD_S_PER_RPM
 from .base import set_tolerances
-
-
-@inline_kernel
-def engine_on_shaft(x, u, p, tab, dx, aux):
-    """The engine and its mechanical accessory on the input shaft (paper §3.1): writes the
-    throttle lag, the fuel and the engine's audit terms and sensors; returns (shaft speed
-    [rad/s], its friction fade [-], engine torque [N m], accessory torque [N m])."""
-    w = x[L.X_INPUT_SPEED]
-    w_pos = w if w > 0.0 else 0.0
-    fade_w = shaft_fade(p, w)
-    t_engine, fuel_kg_s = engine_torque_and_fuel(x, u, p, tab, w_pos, fade_w)
-    t_accessory = accessory_torque(p, w_pos, fade_w)
-    engine_lag_and_audit(x, u, p, dx, w, t_engine, fuel_kg_s)
-    aux[L.A_ENGINE_TORQUE] = t_engine
-    aux[L.A_FUEL_RATE] = fuel_kg_s
-    return w, fade_w, t_engine, t_accessory
 
 
 @inline_kernel

@@ -98,6 +98,23 @@ def engine_lag_and_audit(x, u, p, dx, w, t_engine, fuel_kg_s):
     dx[L.X_E_ENGINE_BRAKE] = t_engine * w
 
 
+@inline_kernel
+def engine_on_shaft(x, u, p, tab, dx, aux):
+    """The engine and its mechanical accessory on the input shaft (paper §3.1; a series
+    hybrid's genset shaft): writes the throttle lag, the fuel and the engine's audit terms and
+    sensors; returns (shaft speed [rad/s], its friction fade [-], engine torque [N m],
+    accessory torque [N m])."""
+    w = x[L.X_INPUT_SPEED]
+    w_pos = w if w > 0.0 else 0.0
+    fade_w = shaft_fade(p, w)
+    t_engine, fuel_kg_s = engine_torque_and_fuel(x, u, p, tab, w_pos, fade_w)
+    t_accessory = accessory_torque(p, w_pos, fade_w)
+    engine_lag_and_audit(x, u, p, dx, w, t_engine, fuel_kg_s)
+    aux[L.A_ENGINE_TORQUE] = t_engine
+    aux[L.A_FUEL_RATE] = fuel_kg_s
+    return w, fade_w, t_engine, t_accessory
+
+
 @kernel
 def ecu_step(u, r, cs, x, p, tab, dt):
     """Engine control (1 kHz): fuel on/off, idle-speed control, torque request to throttle."""

@@ -100,7 +100,15 @@ def isa_limits(p, tab, w, p_dis_max_w, p_chg_max_w):
 @kernel
 def mcu_step(u, r, cs, x, p, tab, dt, status, w):
     """Motor control (1 kHz): machine torque within its envelope and the battery's power
-    limits, at shaft speed ``w`` [rad/s].
+    limits, at shaft speed ``w`` [rad/s] (the machine alone on the battery)."""
+    mcu_step_on_bus(u, r, cs, x, p, tab, dt, status, w, 0.0)
+
+
+@kernel
+def mcu_step_on_bus(u, r, cs, x, p, tab, dt, status, w, bus_w):
+    """Motor control (1 kHz): machine torque within its envelope and the power the DC bus
+    allows, at shaft speed ``w`` [rad/s]: the battery's limits less ``bus_w`` [W], what other
+    machines on the bus draw (negative when a generator delivers).
 
     The battery's power limits and the machine's losses at the limit change slowly; they are
     evaluated every MCU_LIMIT_PERIOD_S as the shaft power the limit allows, and at each tick
@@ -112,7 +120,9 @@ def mcu_step(u, r, cs, x, p, tab, dt, status, w):
     if cs[L.C_MCU_AGE] >= MCU_LIMIT_PERIOD_S - 1e-9 or cs[L.C_MCU_SHAFT_MOTOR] < 0.0:
         cs[L.C_MCU_AGE] = 0.0
         p_dis, p_chg = battery_power_limits(p, tab, x[L.X_SOC])
-        t_lo, t_hi = isa_limits(p, tab, w_pos, p_dis, p_chg)
+        p_dis_bus = p_dis - bus_w if p_dis - bus_w > 0.0 else 0.0
+        p_chg_bus = p_chg + bus_w if p_chg + bus_w > 0.0 else 0.0
+        t_lo, t_hi = isa_limits(p, tab, w_pos, p_dis_bus, p_chg_bus)
         cs[L.C_MCU_SHAFT_MOTOR] = t_hi * w_safe
         cs[L.C_MCU_SHAFT_GEN] = -t_lo * w_safe
     t_env_mot, t_env_gen = machine_envelope(p, tab, w_pos)

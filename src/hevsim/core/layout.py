@@ -41,7 +41,11 @@ X_E_CONVERTER_LOSS = 28  # hydrodynamic loss of the open converter, T_p w_e - T_
 X_E_GEARBOX_LOSS = 29  # gear mesh, bearing and pump loss of a stepped gearbox
 X_E_SHIFT_LOSS = 30  # slip of the gearbox's shift clutches
 X_E_TURBINE_KINETIC = 31  # kinetic energy of the turbine shaft, set at each communication point
-N_STATES = 32
+# series hybrid (appended): the generator on the genset shaft (X_INPUT_SPEED is the genset speed)
+X_GEN_TORQUE = 32  # generator shaft torque, after its lag [N m] (negative generating)
+X_E_GEN_LOSS = 33  # generator and inverter losses
+X_E_GEN_ELECTRICAL = 34  # electrical energy the generator delivered to the DC bus (report only)
+N_STATES = 35
 N_AUDIT_FIRST = X_E_FUEL
 
 # --- algebraic outputs of one derivative evaluation (sensors and log) ---
@@ -56,7 +60,9 @@ A_BATTERY_VOLTAGE = 7  # [V]
 A_SLIP_SPEED = 8  # R * w_in - w_out [rad/s]
 A_OUTPUT_MAX_TORQUE = 9  # T_max(R) of eq. (4) [N m]
 A_RESISTANCE_FORCE = 10  # rolling + aero + grade + brakes [N]
-N_AUX = 11
+# series hybrid (appended)
+A_GEN_ELEC_POWER = 11  # generator electrical power [W] (negative delivering to the bus)
+N_AUX = 12
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
@@ -78,7 +84,9 @@ U_SHIFT_TORQUE = 14  # torque of the slipping shift clutch at the gearbox input 
 U_SHIFT_RATIO = 15  # ratio of the gear whose clutch slips in the inertia phase [-]
 U_SHIFT_TIME = 16  # time since the shift began [s]
 U_LOCKUP = 17  # converter lock-up clutch command 0..1
-N_INPUTS = 18
+# series hybrid (appended)
+U_GEN_TORQUE = 18  # generator torque command [N m]
+N_INPUTS = 19
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -197,7 +205,7 @@ P_DRV_COAST_BAND = 107  # accelerator-loop output between -band and 0 coasts, no
 P_DRV_BRAKE_RATE = 108  # fastest rise of the brake pedal [1/s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
 P_ARCH = 109
-N_ARCH_PARAMS = 16
+N_ARCH_PARAMS = 24  # the series hybrid names 20
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
 P_TABLES = P_ARCH + N_ARCH_PARAMS
@@ -225,7 +233,14 @@ T_TC_TORQUE_RATIO = 20  # [speed ratio 0..1] torque-converter torque ratio T_t /
 T_TC_CAPACITY = 21  # [speed ratio 0..1] impeller torque per impeller speed squared [N m s2]
 T_UPSHIFT_SPEED = 22  # [gear - 1, pedal 0..1] upshift from this gear above this speed [m/s]
 T_DOWNSHIFT_SPEED = 23  # [gear - 2, pedal 0..1] downshift from gear + 1 below this speed [m/s]
-N_TABLES = 24
+# series hybrid (appended)
+T_GEN_LOSS = 24  # [speed, torque] generator and inverter loss [W]
+T_GEN_MAX_MOTOR = 25  # [speed] generator envelope, motoring (cranking) [N m]
+T_GEN_MAX_GEN = 26  # [speed] generator envelope, generating, positive magnitude [N m]
+T_GENSET_SPEED = 27  # [genset electrical power] best-efficiency line: speed [rad/s]
+T_GENSET_TORQUE = 28  # [genset electrical power] best-efficiency line: engine torque [N m]
+T_GENSET_FUEL = 29  # [genset electrical power] best-efficiency line: fuel rate [kg/s]
+N_TABLES = 30
 N_PARAMS = P_TABLES + 3 * N_TABLES
 
 # --- supervisory-controller state (8 ms) and local-controller state (1 kHz) ---
@@ -306,7 +321,9 @@ S_SUBSTEP_LIMIT = 18  # intervals where the solver hit its substep limit
 S_MAX_SLIP = 19
 S_FUEL_CUT_STEPS = 20
 S_GEAR_SHIFTS = 21  # completed gear shifts
-N_STATUS = 22
+# series hybrid (appended)
+S_GENSET_SHORT_RUNS = 22  # genset stops before its minimum on time (forced by the SOC ceiling)
+N_STATUS = 23
 
 # --- log channels ---
 L_TIME = 0
@@ -340,7 +357,10 @@ L_THROTTLE = 27
 L_GEAR = 28
 L_TURBINE_SPEED = 29
 L_LOCKUP = 30
-N_LOG = 31
+# series hybrid (appended)
+L_GEN_TORQUE = 31
+L_GEN_POWER_ELEC = 32
+N_LOG = 33
 
 LOG_CHANNELS = (
     ("time_s", "s", "simulation time"),
@@ -378,6 +398,9 @@ LOG_CHANNELS = (
     ("gear", "-", "engaged gear of a stepped gearbox (the off-going one while shifting)"),
     ("turbine_speed_rad_s", "rad/s", "torque-converter turbine (gearbox input) speed"),
     ("lockup_engagement", "-", "converter lock-up clutch engagement 0..1"),
+    # series hybrid (appended)
+    ("generator_torque_n_m", "N m", "generator torque on the genset shaft (negative generating)"),
+    ("generator_electrical_power_w", "W", "generator electrical power (negative delivering)"),
 )
 assert len(LOG_CHANNELS) == N_LOG
 

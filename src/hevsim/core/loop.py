@@ -351,6 +351,8 @@ def run_segment(
             row[L.L_GEAR] = u[L.U_GEAR]
             row[L.L_TURBINE_SPEED] = x[L.X_TURBINE_SPEED]
             row[L.L_LOCKUP] = x[L.X_CLUTCH] if x[L.X_CLUTCH] < u[L.U_LOCKUP] else u[L.U_LOCKUP]
+            row[L.L_GEN_TORQUE] = x[L.X_GEN_TORQUE]
+            row[L.L_GEN_POWER_ELEC] = aux[L.A_GEN_ELEC_POWER]
             n_logged += 1
         if step == n_steps:
             ls[LS_DONE] = 1.0

@@ -53,6 +53,7 @@ from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
 from ..controllers.ev_supervisor import EvSupervisorParams
+from ..controllers.series_supervisor import SeriesSupervisorParams
 from ..controllers.shift_schedule import ShiftScheduleParams
 from ..controllers.supervisor import (
     HYBRID_ONLY_FIELDS,
@@ -185,6 +186,10 @@ class VehicleConfig(Params):
     torque_converter: TorqueConverterParams | None = None
     gearbox: GearboxParams | None = None
     shift_schedule: ShiftScheduleParams | None = None
+    # series hybrid (architecture "series"): also [engine], [motor], [reduction],
+    # [traction_battery]
+    generator: IsaParams | None = None
+    series_supervisor: SeriesSupervisorParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -226,6 +231,9 @@ class VehicleConfig(Params):
                     raise ValueError(f"a battery-electric vehicle needs [{table}]")
             if self.accessory.kind != "electrical":
                 raise ValueError("accessory.kind must be 'electrical' without an engine")
+            return self
+        if self.architecture_name == "series":
+            self._series_is_complete()
             return self
         if self.architecture_name == "conventional_at":
             for table in ("torque_converter", "gearbox", "shift_schedule"):
@@ -279,6 +287,28 @@ class VehicleConfig(Params):
                 )
         return self
 
+    def _series_is_complete(self) -> None:
+        tables = ("generator", "motor", "reduction", "traction_battery", "series_supervisor")
+        for table in tables:
+            if getattr(self, table) is None:
+                raise ValueError(f"a series hybrid needs [{table}]")
+        if self.accessory.kind != "electrical":
+            raise ValueError("accessory.kind must be 'electrical' on a series hybrid")
+        sup = self.series_supervisor
+        bat = self.traction_battery
+        if not (bat.soc_min < sup.soc_low and sup.soc_max_force_off < bat.soc_max):
+            raise ValueError(
+                f"series_supervisor.soc_low ({sup.soc_low}) .. soc_max_force_off "
+                f"({sup.soc_max_force_off}) must lie within (traction_battery.soc_min, "
+                f"traction_battery.soc_max) = ({bat.soc_min}, {bat.soc_max})"
+            )
+        top_rpm = min(self.engine.max_speed_rpm, self.generator.max_speed_rpm)
+        if sup.genset_max_speed_rpm > top_rpm:
+            raise ValueError(
+                f"series_supervisor.genset_max_speed_rpm ({sup.genset_max_speed_rpm}) exceeds "
+                f"the engine's or the generator's max_speed_rpm ({top_rpm})"
+            )
+
     @property
     def derived_test_mass_kg(self) -> float:
         """Test mass from the components [kg]: glider + engine + IVT (+ ISA + battery)."""
@@ -290,6 +320,14 @@ class VehicleConfig(Params):
         if self.architecture_name == "bev":
             return {
                 "body.glider_mass_kg": self.body.glider_mass_kg,
+                "motor.mass_kg": self.motor.mass_kg,
+                "traction_battery.mass_kg": self.traction_battery.mass_kg,
+            }
+        if self.architecture_name == "series":
+            return {
+                "body.glider_mass_kg": self.body.glider_mass_kg,
+                "engine.mass_kg": self.engine.mass_kg,
+                "generator.mass_kg": self.generator.mass_kg,
                 "motor.mass_kg": self.motor.mass_kg,
                 "traction_battery.mass_kg": self.traction_battery.mass_kg,
             }
