@@ -66,6 +66,8 @@ class Architecture:
         key paths of common tables it does not read (refused unless left at the default)
     fast_fidelity_refused : str
         why the fast fidelity (one fixed 4 ms step) cannot run it; empty when it can
+    step_interface_refused : str
+        why a user's controller (the step interface, the FMU) cannot drive it; empty when it can
     """
 
     name: str
@@ -82,6 +84,7 @@ class Architecture:
     optional_tables: tuple[str, ...] = ()
     unused_fields: tuple[str, ...] = ()
     fast_fidelity_refused: str = ""
+    step_interface_refused: str = ""
 
     def pack(self, vehicle) -> Packing:
         """The vehicle's components packed in order (the run's settings come on top)."""

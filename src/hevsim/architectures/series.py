@@ -101,6 +101,9 @@ GENSET_OFF = 0.0
 GENSET_CRANKING = 1.0
 GENSET_RUNNING = 2.0
 STRATEGY_CODES = {"ecms": 0.0, "thermostat": 1.0}
+#: a running genset does not stop while the bus needs more than this share of the battery's
+#: discharge limit (it would be started again at once)
+HOLD_ON_SHARE = 0.6
 
 
 @kernel
@@ -178,22 +181,29 @@ def genset_decision(cs, p, tab, p_need_w, p_lo_w, p_hi_w, soc, running):
 
 
 @kernel
-def genset_on_off(cs, p, status, want, must_on, soc, w_gen, dt):
-    """The genset's state machine with minimum on and off times: returns its state."""
+def genset_on_off(cs, p, status, want, must_on, hold_on, soc, w_gen, dt):
+    """The genset's state machine with minimum on and off times: returns its state.
+    ``must_on``: the bus needs more than the battery gives (start now); ``hold_on``: it needs
+    a good share of it (do not stop, so it does not stop only to be needed again)."""
     state = cs[C_GS_STATE]
     cs[C_GS_TIMER] += dt
     timer = cs[C_GS_TIMER]
     must_off = soc > p[P_GS_SOC_FORCE_OFF] and not must_on
     if state > 0.5:
-        if must_off or (not want and not must_on and timer >= p[P_GS_MIN_ON]):
+        if must_off or (not want and not hold_on and timer >= p[P_GS_MIN_ON]):
             if timer < p[P_GS_MIN_ON]:
                 status[L.S_GENSET_SHORT_RUNS] += 1.0
             status[L.S_ENGINE_STOPS] += 1.0
             state = GENSET_OFF
             cs[C_GS_TIMER] = 0.0
-    elif must_on or (want and not must_off and timer >= p[P_GS_MIN_OFF]):
-        state = GENSET_CRANKING
-        cs[C_GS_TIMER] = 0.0
+    else:
+        # the minimum off time counts from a stop, not from the start of the run
+        rested = timer >= p[P_GS_MIN_OFF] or status[L.S_ENGINE_STOPS] == 0.0
+        if must_on or (want and not must_off and rested):
+            if not rested:
+                status[L.S_GENSET_FORCED_STARTS] += 1.0
+            state = GENSET_CRANKING
+            cs[C_GS_TIMER] = 0.0
     if state == GENSET_CRANKING and w_gen >= p[L.P_ENGINE_START_SPEED]:
         state = GENSET_RUNNING
         status[L.S_ENGINE_STARTS] += 1.0
@@ -230,7 +240,8 @@ def series_scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     p_hi = p_need + p_chg
     running = cs[C_GS_STATE] == GENSET_RUNNING
     p_on, want = genset_decision(cs, p, tab, p_need, p_lo, p_hi, soc, running)
-    state = genset_on_off(cs, p, status, want, p_lo > 0.0, soc, w_gen, dt)
+    hold_on = p_need > HOLD_ON_SHARE * p_dis
+    state = genset_on_off(cs, p, status, want, p_lo > 0.0, hold_on, soc, w_gen, dt)
 
     t_engine = 0.0
     fuel_on = 0.0
@@ -382,6 +393,7 @@ def _summary(vehicle, packing, x0, x1, status, audit, duration_s):
             if distance_km > 0
             else 0.0,
             "genset_short_runs": status[L.S_GENSET_SHORT_RUNS],
+            "genset_forced_starts": status[L.S_GENSET_FORCED_STARTS],
             "genset_electrical_kwh": delivered_j / J_PER_KWH,
             "genset_mean_efficiency": delivered_j / audit["fuel_j"] if audit["fuel_j"] > 0 else 0.0,
             "regenerated_kwh": audit["regenerated_j"] / J_PER_KWH,
@@ -430,4 +442,6 @@ ARCHITECTURE = Architecture(
     has_engine=True,
     has_battery=True,
     unused_fields=("rates.tcu_period_s",),  # a single reduction has no TCU
+    step_interface_refused="its genset power and on/off and the traction motor's torque are not "
+    "commands of the step interface (engine, IVT and ISA)",
 )

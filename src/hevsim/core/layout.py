@@ -323,7 +323,8 @@ S_FUEL_CUT_STEPS = 20
 S_GEAR_SHIFTS = 21  # completed gear shifts
 # series hybrid (appended)
 S_GENSET_SHORT_RUNS = 22  # genset stops before its minimum on time (forced by the SOC ceiling)
-N_STATUS = 23
+S_GENSET_FORCED_STARTS = 23  # genset starts before its minimum off time (the bus needed it)
+N_STATUS = 24
 
 # --- log channels ---
 L_TIME = 0

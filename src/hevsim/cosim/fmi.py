@@ -477,6 +477,12 @@ def export_plant_fmu(
             f"(architecture {vehicle_cfg.architecture_name!r}) has no engine: export a vehicle "
             "with an engine, or run this one with its built-in controllers"
         )
+    if vehicle_cfg.architecture.step_interface_refused:
+        raise ConfigurationError(
+            f"the plant FMU cannot drive vehicle {vehicle_cfg.name!r} (architecture "
+            f"{vehicle_cfg.architecture_name!r}) yet: "
+            f"{vehicle_cfg.architecture.step_interface_refused}"
+        )
     builtin_cycle = isinstance(cycle, str) and canonical_name(cycle) is not None
     cycle_obj = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
     dt = config.communication_interval_s

@@ -225,3 +225,9 @@ def check_steppable(run: PackedRun, who: str) -> None:
             f"{who}: the step interface drives engine, IVT and ISA commands; architecture "
             f"{run.architecture.name!r} has no engine (use its built-in controllers)"
         )
+    if run.architecture.step_interface_refused:
+        raise SimulationError(
+            f"{who}: architecture {run.architecture.name!r} cannot be driven through the step "
+            f"interface yet: {run.architecture.step_interface_refused} (use its built-in "
+            "controllers)"
+        )
