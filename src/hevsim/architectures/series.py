@@ -39,14 +39,15 @@ from ..components.engine_kernels import STATES as ENGINE_STATES
 from ..components.engine_kernels import clamp_shaft_at_rest, ecu_step
 from ..components.genset_kernels import AUDIT_TERMS as GENSET_AUDIT
 from ..components.genset_kernels import LOG_CHANNELS as GENSET_LOG
-from ..components.genset_kernels import N_GEN_CONTROLLER_STATES, N_GEN_PARAMS
-from ..components.genset_kernels import STATES as GENSET_STATES
 from ..components.genset_kernels import (
+    N_GEN_CONTROLLER_STATES,
+    N_GEN_PARAMS,
     generator_loss_power,
     generator_mcu_step,
     genset_shaft,
     pack_generator,
 )
+from ..components.genset_kernels import STATES as GENSET_STATES
 from ..components.grids import grid_descriptor
 from ..components.isa_kernels import AUDIT_TERMS as MACHINE_AUDIT
 from ..components.isa_kernels import LOG_CHANNELS as MACHINE_LOG
@@ -434,11 +435,7 @@ ARCHITECTURE = Architecture(
     + BODY_AUDIT
     + MACHINE_AUDIT
     + BATTERY_AUDIT,
-    channels=ENGINE_LOG
-    + GENSET_LOG
-    + MACHINE_LOG
-    + BATTERY_LOG
-    + ("engine_speed_target_rad_s",),
+    channels=ENGINE_LOG + GENSET_LOG + MACHINE_LOG + BATTERY_LOG + ("engine_speed_target_rad_s",),
     has_engine=True,
     has_battery=True,
     unused_fields=("rates.tcu_period_s",),  # a single reduction has no TCU
