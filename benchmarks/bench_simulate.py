@@ -2,8 +2,9 @@
 
 Run from the repository root::
 
-    PYTHONPATH=src python benchmarks/bench_simulate.py [--vehicle baseline|hev|bev|cx5_at]
-        [--cycles nedc ftp75 hwfet jp1015] [--repeat 3]
+    PYTHONPATH=src python benchmarks/bench_simulate.py
+        [--vehicle baseline|hev|bev|cx5_at|note_epower] [--cycles nedc ftp75 hwfet jp1015]
+        [--repeat 3]
 
 Prints one JSON document. For each cycle:
 
@@ -109,7 +110,7 @@ def warm_runs(vehicle, cycle: str, repeat: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--vehicle", default="baseline", choices=("baseline", "hev", "bev", "cx5_at")
+        "--vehicle", default="baseline", choices=("baseline", "hev", "bev", "cx5_at", "note_epower")
     )
     parser.add_argument(
         "--cycles",

@@ -139,6 +139,13 @@ SUMMARY_KEYS = frozenset(
         # stepped automatics
         "gear_shifts",
         "shifts_per_km",
+        # series hybrids: the genset
+        "genset_starts",
+        "genset_starts_per_km",
+        "genset_short_runs",
+        "genset_forced_starts",
+        "genset_electrical_kwh",
+        "genset_mean_efficiency",
         # the driver (issue 13): pedal changes, braking against the powertrain
         "accelerator_to_brake_switches",
         "brake_energy_while_driving_j",
