@@ -238,7 +238,10 @@ def _plot_engine(result: Result, path: Path) -> Path:
 
     ax_t.plot(t, d["engine_torque_n_m"], color="tab:red", lw=0.9, label="engine brake torque")
     torques = [d["engine_torque_n_m"]]
-    if result.vehicle.is_hybrid:
+    if "generator_torque_n_m" in d:  # a series hybrid: the generator shares the shaft
+        ax_t.plot(t, d["generator_torque_n_m"], color="tab:green", lw=0.9, label="generator")
+        torques.append(d["generator_torque_n_m"])
+    elif result.vehicle.is_hybrid:
         ax_t.plot(t, d["isa_torque_n_m"], color="tab:green", lw=0.9, label="ISA torque")
         torques.append(d["isa_torque_n_m"])
     ax_t.axhline(0.0, color="0.4", lw=0.5)
@@ -335,6 +338,36 @@ def _plot_gear(result: Result, path: Path) -> Path:
     return save_figure(fig, path, dpi=_DPI)
 
 
+def _plot_genset(result: Result, path: Path) -> Path:
+    """A series hybrid's electrical power flows: the traction motor's draw, what the genset
+    delivers to the DC bus, and the battery's share; the genset's starts marked."""
+    d = result.data
+    t = d["time_s"]
+    fig = new_figure(10.0, 5.5)
+    ax_p, ax_s = fig.subplots(2, 1, sharex=True, height_ratios=(2.0, 1.0))
+    motor_kw = np.asarray(d["isa_electrical_power_w"], dtype=float) / 1000.0
+    genset_kw = -np.asarray(d["generator_electrical_power_w"], dtype=float) / 1000.0
+    battery_kw = np.asarray(d["battery_power_w"], dtype=float) / 1000.0
+    ax_p.plot(t, motor_kw, color="tab:blue", lw=0.8, label="traction motor (electrical)")
+    ax_p.fill_between(t, genset_kw, 0.0, color="tab:orange", alpha=0.45, lw=0, label="genset")
+    ax_p.plot(t, battery_kw, color="tab:green", lw=0.6, label="battery")
+    ax_p.axhline(0.0, color="0.4", lw=0.5)
+    _headroom_ylim(ax_p, min(_bottom(motor_kw, battery_kw), 0.0), _top(motor_kw, genset_kw), 5.0)
+    ax_p.set_ylabel("power on the DC bus [kW]")
+    ax_p.legend(loc="upper right", fontsize=8, ncols=3)
+    starts = result.summary.get("genset_starts", float("nan"))
+    ax_p.set_title(_title(result, f"Genset and DC bus ({starts:.0f} genset starts)"))
+    on = np.asarray(d["fuel_on"], dtype=float)
+    ax_s.fill_between(t, on, 0.0, step="post", color="tab:orange", alpha=0.45, lw=0)
+    ax_s.set_ylim(-0.08, 1.15)
+    ax_s.set_yticks([0.0, 1.0])
+    ax_s.set_ylabel("genset on [-]")
+    for ax in (ax_p, ax_s):
+        ax.grid(True, alpha=0.3)
+    _finish_time_axis(ax_s, t)
+    return save_figure(fig, path, dpi=_DPI)
+
+
 def _soc_varies(result: Result) -> bool:
     soc = result.data.get("soc")
     if soc is None:
@@ -400,7 +433,9 @@ def plot_run(result: Result, out_dir: str | os.PathLike, prefix: str | None = No
         - ``{prefix}_engine.png``: engine speed and its target [rpm], engine (and ISA) torque
           [N·m], fuel rate [g/s] with fuel-cut spans shaded;
         - ``{prefix}_ratio.png``: IVT ratio and its command [-], clutch engagement and lock [-]
-          (``{prefix}_gear.png`` instead for a stepped automatic: engaged gear and lock-up);
+          (``{prefix}_gear.png`` instead for a stepped automatic: engaged gear and lock-up;
+          ``{prefix}_genset.png`` for a series hybrid: motor, genset and battery power [kW]
+          and the genset's on time);
         - ``{prefix}_operating_points.png``: the fuelled operating points over the engine's BSFC
           map (Fig. 4), binned, marker size and colour the time [s] spent in each bin
           (:func:`operating_point_weights`);
@@ -432,6 +467,8 @@ def plot_run(result: Result, out_dir: str | os.PathLike, prefix: str | None = No
         ]
         if "gear" in result.data:  # a stepped gearbox: its gear instead of the IVT ratio
             written.append(_plot_gear(result, out / f"{prefix}_gear.png"))
+        elif "generator_torque_n_m" in result.data:  # a series hybrid: its genset and bus
+            written.append(_plot_genset(result, out / f"{prefix}_genset.png"))
         else:
             written.append(_plot_ratio(result, out / f"{prefix}_ratio.png"))
         speed, torque, seconds = operating_point_weights(result)
