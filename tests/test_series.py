@@ -13,7 +13,7 @@ import pytest
 
 import hevsim
 from hevsim.architectures import ARCHITECTURES
-from hevsim.architectures.series import genset_line
+from hevsim.architectures.series import backward_fuel_kg, genset_line
 from hevsim.components import maps
 from hevsim.controllers.tables import uniform_interp2
 from hevsim.cycles import DriveCycle
@@ -246,3 +246,18 @@ def test_step_interface_refuses_the_series_hybrid_clearly():
 
     with pytest.raises(SimulationError, match="genset power"):
         hevsim.simulate(VEHICLE, "udds", controller=Nothing())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cycle", CYCLES)
+def test_forward_fuel_against_the_backward_calculation(runs, cycle):
+    """The backward calculation on the same maps (the cycle's bus energy at the genset's best
+    point, a lossless battery) is a floor the SOC-corrected forward run cannot go under; the
+    forward run's battery losses, transients, starts and part-load points cost it 5-30 %."""
+    r = runs[cycle]
+    backward = backward_fuel_kg(r.vehicle, r.cycle)
+    forward = r.summary["fuel_corrected_kg"]
+    assert 1.05 < forward / backward["fuel_kg"] < 1.3
+    # the forward run's own bus energy (motor + accessory) is the backward one's within 5 %
+    bus_forward = r.audit["isa_shaft_work_j"] + r.audit["isa_loss_j"] + r.audit["accessory_j"]
+    assert bus_forward == pytest.approx(backward["bus_energy_j"], rel=0.05)

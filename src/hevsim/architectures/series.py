@@ -25,11 +25,14 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import numpy as np
+
 from ..components import maps
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
 from ..components.battery_kernels import battery_power_limits
+from ..components.body import road_load_force_n
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
 from ..components.body_kernels import STATES as BODY_STATES
 from ..components.body_kernels import bcu_step, clamp_vehicle_at_rest
@@ -56,6 +59,7 @@ from ..components.isa_kernels import machine_loss_power, mcu_step_on_bus
 from ..controllers.driver_kernels import driver_step
 from ..controllers.genset_line import build_genset_line
 from ..controllers.supervisor_kernels import driver_demand, rate_limited_target, write_requests
+from ..controllers.tables import uniform_interp2
 from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
@@ -369,6 +373,48 @@ def pack_series_supervisor_of(vehicle, packing) -> None:
     packing.tables[L.T_GENSET_SPEED] = line.speed_rad_s
     packing.tables[L.T_GENSET_TORQUE] = line.engine_torque_n_m
     packing.tables[L.T_GENSET_FUEL] = line.fuel_rate_kg_s
+
+
+def backward_fuel_kg(vehicle, cycle, dt_s: float = 0.1) -> dict[str, float]:
+    """A backward calculation on the same maps: the DC-bus energy the cycle's speed trace asks
+    of the traction motor (its loss map, the reduction, regeneration within its envelope, the
+    power cap and the minimum speed) and the accessory, and the fuel that energy costs with the
+    genset always at its best point and a lossless battery — what a charge-sustaining forward
+    run's SOC-corrected fuel is checked against (it can only burn more)."""
+    packing = ARCHITECTURE.pack(vehicle)
+    p = packing.p
+    motor = packing.maps["isa_map"]
+    sup = vehicle.series_supervisor
+    t = np.arange(0.0, cycle.duration_s, dt_s)
+    v = np.interp(t, cycle.time_s, cycle.speed_m_s)
+    grade = 0.0 if cycle.grade_rad is None else np.interp(t, cycle.time_s, cycle.grade_rad)
+    a = np.gradient(v, t)
+    r_wheel = vehicle.body.wheel_radius_m
+    ratio, eta = vehicle.reduction.ratio, vehicle.reduction.efficiency
+    force = p[L.P_EQUIVALENT_MASS] * a + road_load_force_n(
+        vehicle.body, v, grade, mass_kg=vehicle.test_mass_kg
+    )
+    t_wheel = force * r_wheel
+    w_m = ratio * v / r_wheel
+    t_m = np.where(t_wheel >= 0.0, t_wheel / (ratio * eta), t_wheel / (ratio * (2.0 - eta)))
+    t_gen_max = np.interp(w_m, motor.speed_grid_rad_s, motor.max_torque_generating_n_m)
+    t_cap = sup.regen_max_power_w / (np.maximum(w_m, 1.0) * (2.0 - eta))  # as regen_blend
+    regen_ok = v > sup.regen_min_vehicle_speed_km_h / 3.6
+    t_m = np.where(
+        t_m < 0.0, np.where(regen_ok, -np.minimum(-t_m, np.minimum(t_gen_max, t_cap)), 0.0), t_m
+    )
+    loss = uniform_interp2(
+        motor.loss_power_w, motor.speed_grid_rad_s, motor.torque_grid_n_m, w_m, t_m
+    )
+    p_motor = np.where((np.abs(t_m) > 0.05) | (w_m > 1.0), t_m * w_m + loss, 0.0)
+    bus_j = float(np.sum(p_motor + vehicle.accessory.battery_power_w) * dt_s)
+    line = packing.maps["genset_line"]
+    best = float(line.efficiency.max())
+    return {
+        "bus_energy_j": bus_j,
+        "best_genset_efficiency": best,
+        "fuel_kg": bus_j / (best * packing.maps["engine_map"].fuel_lhv_j_kg),
+    }
 
 
 def _initial_state(vehicle, v0_m_s, initial_soc, packing):
