@@ -97,6 +97,11 @@ _SWEEP_INSTEAD = (
     "parameters on JP 10-15 is run into the same folder, for the `hevsim sweep plot` after it"
 )
 
+_SERIES_SWEEP_INSTEAD = (
+    "long: 18 rows x 3 simulations of the series hybrid (FTP-75 and HWFET, SOC-corrected), "
+    "minutes on 2 cores; instead the whole file is checked (--check)"
+)
+
 _OPTIMIZE_INSTEAD = (
     "long: 36 HEV designs x FTP-75 and HWFET, SOC-corrected, and a WOT each (docs/design.md "
     "gives its wall time); instead `hevsim optimize --help` (tests/test_optimize.py runs it small)"
@@ -137,6 +142,10 @@ LONG: dict[str, tuple[str, list[str]]] = {
         "time); instead `hevsim sensitivity --help` (tests/test_optimize.py runs it small)",
         ["hevsim sensitivity --help"],
     ),
+    "hevsim sweep examples/series_genset_sweep.toml --out out/series_genset": (
+        _SERIES_SWEEP_INSTEAD,
+        ["hevsim sweep examples/series_genset_sweep.toml --out out/series_genset --check"],
+    ),
 }
 
 #: every command of the documents not run as written, with its reason ("document" means where)
@@ -162,6 +171,10 @@ SKIPPED: dict[tuple[str, str], str] = {
         "docs/design.md",
         "hevsim sensitivity examples/hev_sensitivity.toml --out out/hev_sensitivity",
     ): LONG["hevsim sensitivity examples/hev_sensitivity.toml --out out/hev_sensitivity"][0],
+    (
+        "docs/architectures/series.md",
+        "hevsim sweep examples/series_genset_sweep.toml --out out/series_genset",
+    ): _SERIES_SWEEP_INSTEAD,
     ("docs/performance.md", "hevsim perf baseline hev --plot docs/img/performance_wot.png"): LONG[
         "hevsim perf baseline hev --plot docs/img/performance_wot.png"
     ][0],

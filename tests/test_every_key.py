@@ -61,6 +61,13 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "hev": [{}, {"supervisor.strategy": "rule_based"}, {"supervisor.idle_stop": False}],
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
+    # the series hybrid's genset starts on this short cycle only below soc_low (ECMS) or
+    # under the thermostat strategy once the SOC has fallen to soc_low
+    "note_epower": [
+        {},
+        {"traction_battery.initial_soc": 0.38},
+        {"series_supervisor.strategy": "thermostat", "traction_battery.initial_soc": 0.38},
+    ],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step
@@ -282,6 +289,7 @@ def test_every_key_changes_the_run_or_is_report_only(name, path):
         "battery.mass_kg",
         "motor.mass_kg",
         "traction_battery.mass_kg",
+        "generator.mass_kg",
     ],
 )
 def test_component_masses_change_the_run_when_the_mass_is_derived(name, path):
