@@ -62,11 +62,18 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     "bev": [{}],
     "cx5_at": [{}, {"shift_schedule.pedal_filter_s": 0.05}],
     # the series hybrid's genset starts on this short cycle only below soc_low (ECMS) or
-    # under the thermostat strategy once the SOC has fallen to soc_low
+    # under the thermostat strategy; a thermostat charging hard crosses soc_high; an ECMS
+    # that values charge highly runs into soc_max_force_off, and the regeneration down the
+    # hill after it toward soc_max
     "note_epower": [
         {},
         {"traction_battery.initial_soc": 0.38},
-        {"series_supervisor.strategy": "thermostat", "traction_battery.initial_soc": 0.38},
+        {
+            "series_supervisor.strategy": "thermostat",
+            "traction_battery.initial_soc": 0.39,
+            "series_supervisor.thermostat_charge_gain_w": 1e6,
+        },
+        {"traction_battery.initial_soc": 0.74, "series_supervisor.ecms_equivalence_factor": 9.0},
     ],
 }
 
@@ -81,8 +88,9 @@ HINTS: dict[str, list[Any]] = {
     # protection limits, well outside the SOC a short run reaches: put them at the start SOC
     "battery.soc_min": [0.6],
     "battery.soc_max": [0.6],
-    "traction_battery.soc_min": [0.9],
-    "traction_battery.soc_max": [0.9],
+    "traction_battery.soc_min": [0.9, 0.39],
+    "traction_battery.soc_max": [0.9, 0.77],
+    "series_supervisor.soc_high": [0.56],
     # the cell cut-off binds only on a strong draw: put it just under the loaded voltage
     "traction_battery.cell_voltage_min_v": [3.98],
 }

@@ -87,7 +87,7 @@ def test_genset_starts_by_motoring_holds_its_speed_and_balances_the_bus(charging
     t_gen, p_gen = r["generator_torque_n_m"], r["generator_electrical_power_w"]
     assert s["genset_starts"] == 1 and s["soc_final"] > s["soc_initial"] + 0.01
     first_fuel = int(np.argmax(fuel_on > 0.5))
-    start_rpm = r.vehicle.series_supervisor.genset_start_speed_rpm
+    start_rpm = r.vehicle.engine.idle_speed_rpm
     # cranking: the generator motors the shaft (positive torque, drawing power), no fuel yet
     assert first_fuel > 0 and np.any(t_gen[:first_fuel] > 1.0) and np.any(p_gen[:first_fuel] > 0)
     assert w[first_fuel] >= 0.98 * start_rpm * RAD_S_PER_RPM
@@ -217,6 +217,8 @@ def _write(tmp_path, old: str, new: str):
         ("genset_max_speed_rpm = 4500.0", "genset_max_speed_rpm = 7000.0",
          r"genset_max_speed_rpm \(7000.0\) exceeds"),
         ('kind = "electrical"', 'kind = "mechanical"', r"accessory.kind must be 'electrical'"),
+        ("genset_min_speed_rpm = 2000.0", "genset_min_speed_rpm = 900.0",
+         r"engine.idle_speed_rpm \(1000.0\), where the cranked engine is fuelled, must be below"),
         ('strategy = "ecms"', 'strategy = "greedy"', r"'ecms' or 'thermostat'"),
         ("soc_min = 0.20", "soc_min = 0.45", r"must lie within \(traction_battery.soc_min"),
     ],
@@ -261,3 +263,26 @@ def test_forward_fuel_against_the_backward_calculation(runs, cycle):
     # the forward run's own bus energy (motor + accessory) is the backward one's within 5 %
     bus_forward = r.audit["isa_shaft_work_j"] + r.audit["isa_loss_j"] + r.audit["accessory_j"]
     assert bus_forward == pytest.approx(backward["bus_energy_j"], rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cycle", ["ftp75", "hwfet"])
+def test_dynamic_programming_bound_lies_between_the_floor_and_the_forward_run(runs, cycle):
+    """The DP bound (genset power and on/off over SOC, no start cost, no minimum times) ends
+    charge-sustaining, burns more than the backward floor (its battery has losses, its genset
+    part load) and less than the forward run's SOC-corrected fuel; the score says how far."""
+    from hevsim.optimal import optimal, score
+
+    r = runs[cycle]
+    bound = optimal(r.vehicle, r.cycle)
+    s = bound.summary
+    assert s["soc_final"] == pytest.approx(s["soc_initial"], abs=1e-3)
+    assert s["infeasible_steps"] == 0 and s["genset_starts"] >= 1
+    floor = backward_fuel_kg(r.vehicle, r.cycle)["fuel_kg"]
+    assert floor < s["fuel_kg"] < r.summary["fuel_corrected_kg"]
+    # the genset runs on its line: speed within 2000-4500 rpm whenever it delivers
+    on = bound.data["genset_electrical_power_w"] > 0.0
+    rpm = bound.data["engine_speed_rad_s"][on] / RAD_S_PER_RPM
+    assert np.all((rpm >= 2000.0 - 1e-6) & (rpm <= 4500.0 + 1e-6))
+    sc = score(r)
+    assert 0.0 < sc.excess < 0.25

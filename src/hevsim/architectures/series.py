@@ -344,7 +344,8 @@ def pack_series_supervisor_of(vehicle, packing) -> None:
     p[L.P_IDLE_KP] = 0.0
     p[L.P_IDLE_KI] = 0.0
     p[L.P_FUEL_RESUME_SPEED] = 0.0
-    p[L.P_ENGINE_START_SPEED] = sup.genset_start_speed_rpm * RAD_S_PER_RPM
+    # cranking: fuel comes on at the engine's idle speed (the genset never idles on the road)
+    p[L.P_ENGINE_START_SPEED] = vehicle.engine.idle_speed_rpm * RAD_S_PER_RPM
     p[L.P_TARGET_RATE_UP] = sup.genset_speed_rate_rpm_s * RAD_S_PER_RPM
     p[L.P_TARGET_RATE_DOWN] = sup.genset_speed_rate_rpm_s * RAD_S_PER_RPM
     p[L.P_SOC_TARGET] = sup.soc_target
@@ -375,41 +376,47 @@ def pack_series_supervisor_of(vehicle, packing) -> None:
     packing.tables[L.T_GENSET_FUEL] = line.fuel_rate_kg_s
 
 
-def backward_fuel_kg(vehicle, cycle, dt_s: float = 0.1) -> dict[str, float]:
-    """A backward calculation on the same maps: the DC-bus energy the cycle's speed trace asks
-    of the traction motor (its loss map, the reduction, regeneration within its envelope, the
-    power cap and the minimum speed) and the accessory, and the fuel that energy costs with the
-    genset always at its best point and a lossless battery — what a charge-sustaining forward
-    run's SOC-corrected fuel is checked against (it can only burn more)."""
-    packing = ARCHITECTURE.pack(vehicle)
+def motor_demand(vehicle, packing, v_m_s, accel_m_s2, grade_rad):
+    """Backwards from a speed trace: the traction motor's torque [N m], speed [rad/s] and
+    electrical power [W] that follow it (its loss map, the reduction; braking regenerates
+    within the motor's envelope, the power cap and above the minimum speed, as
+    :func:`regen_blend`; the friction brakes take the rest)."""
     p = packing.p
     motor = packing.maps["isa_map"]
     sup = vehicle.series_supervisor
-    t = np.arange(0.0, cycle.duration_s, dt_s)
-    v = np.interp(t, cycle.time_s, cycle.speed_m_s)
-    grade = 0.0 if cycle.grade_rad is None else np.interp(t, cycle.time_s, cycle.grade_rad)
-    a = np.gradient(v, t)
     r_wheel = vehicle.body.wheel_radius_m
     ratio, eta = vehicle.reduction.ratio, vehicle.reduction.efficiency
-    force = p[L.P_EQUIVALENT_MASS] * a + road_load_force_n(
-        vehicle.body, v, grade, mass_kg=vehicle.test_mass_kg
+    force = p[L.P_EQUIVALENT_MASS] * accel_m_s2 + road_load_force_n(
+        vehicle.body, v_m_s, grade_rad, mass_kg=vehicle.test_mass_kg
     )
     t_wheel = force * r_wheel
-    w_m = ratio * v / r_wheel
+    w_m = ratio * v_m_s / r_wheel
     t_m = np.where(t_wheel >= 0.0, t_wheel / (ratio * eta), t_wheel / (ratio * (2.0 - eta)))
     t_gen_max = np.interp(w_m, motor.speed_grid_rad_s, motor.max_torque_generating_n_m)
     t_cap = sup.regen_max_power_w / (np.maximum(w_m, 1.0) * (2.0 - eta))  # as regen_blend
-    regen_ok = v > sup.regen_min_vehicle_speed_km_h / 3.6
-    t_m = np.where(
-        t_m < 0.0, np.where(regen_ok, -np.minimum(-t_m, np.minimum(t_gen_max, t_cap)), 0.0), t_m
-    )
+    regen_ok = v_m_s > sup.regen_min_vehicle_speed_km_h / 3.6
+    t_regen = -np.minimum(-t_m, np.minimum(t_gen_max, t_cap))
+    t_m = np.where(t_m < 0.0, np.where(regen_ok, t_regen, 0.0), t_m)
     loss = uniform_interp2(
         motor.loss_power_w, motor.speed_grid_rad_s, motor.torque_grid_n_m, w_m, t_m
     )
     p_motor = np.where((np.abs(t_m) > 0.05) | (w_m > 1.0), t_m * w_m + loss, 0.0)
+    return t_m, w_m, p_motor
+
+
+def backward_fuel_kg(vehicle, cycle, dt_s: float = 0.1) -> dict[str, float]:
+    """A backward calculation on the same maps: the DC-bus energy the cycle's speed trace asks
+    of the traction motor (:func:`motor_demand`) and the accessory, and the fuel that energy
+    costs with the genset always at its best point and a lossless battery — what a
+    charge-sustaining forward run's SOC-corrected fuel is checked against (it can only burn
+    more). ``hevsim optimal`` gives the tighter bound (battery losses, the line's part load)."""
+    packing = ARCHITECTURE.pack(vehicle)
+    t = np.arange(0.0, cycle.duration_s, dt_s)
+    v = np.interp(t, cycle.time_s, cycle.speed_m_s)
+    grade = 0.0 if cycle.grade_rad is None else np.interp(t, cycle.time_s, cycle.grade_rad)
+    _, _, p_motor = motor_demand(vehicle, packing, v, np.gradient(v, t), grade)
     bus_j = float(np.sum(p_motor + vehicle.accessory.battery_power_w) * dt_s)
-    line = packing.maps["genset_line"]
-    best = float(line.efficiency.max())
+    best = float(packing.maps["genset_line"].efficiency.max())
     return {
         "bus_energy_j": bus_j,
         "best_genset_efficiency": best,

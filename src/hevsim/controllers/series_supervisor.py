@@ -64,9 +64,6 @@ class SeriesSupervisorParams(Params):
     genset_max_speed_rpm: float = Field(
         4500.0, gt=0.0, le=12000.0, description="High end of the genset's operating line [rpm]"
     )
-    genset_start_speed_rpm: float = Field(
-        1000.0, gt=0.0, le=5000.0, description="Cranking: fuel comes on above this speed [rpm]"
-    )
     genset_speed_rate_rpm_s: float = Field(
         1500.0, gt=0.0, le=20000.0, description="Rate limit of the genset speed target [rpm/s]"
     )
@@ -98,11 +95,10 @@ class SeriesSupervisorParams(Params):
                 "need soc_low < soc_target < soc_high <= soc_max_force_off; got "
                 f"{self.soc_low}, {self.soc_target}, {self.soc_high}, {self.soc_max_force_off}"
             )
-        if not self.genset_start_speed_rpm < self.genset_min_speed_rpm < self.genset_max_speed_rpm:
+        if not self.genset_min_speed_rpm < self.genset_max_speed_rpm:
             raise ValueError(
-                "need genset_start_speed_rpm < genset_min_speed_rpm < genset_max_speed_rpm; got "
-                f"{self.genset_start_speed_rpm}, {self.genset_min_speed_rpm}, "
-                f"{self.genset_max_speed_rpm}"
+                f"genset_min_speed_rpm ({self.genset_min_speed_rpm}) must be below "
+                f"genset_max_speed_rpm ({self.genset_max_speed_rpm})"
             )
         if not self.ecms_s_min < self.ecms_s_max:
             raise ValueError("ecms_s_min must be below ecms_s_max")

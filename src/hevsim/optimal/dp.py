@@ -10,7 +10,10 @@ road-load tables, the same parameter array) and hands them to the compiled kerne
   engine/ISA torque split; charge-sustaining (final SOC = initial) or a chosen final SOC;
 * ``conventional_ivt`` (the baseline): no state; the least-fuel engine speed and mode at every
   step (the *backward baseline*);
-* ``bev``: no freedom; the battery energy the cycle needs backwards.
+* ``bev``: no freedom; the battery energy the cycle needs backwards;
+* ``series``: state SOC; control per step the genset's electrical power (off, or a point of its
+  best-efficiency line); the traction motor's demand backwards as ``bev``'s. No cost for a
+  start and no minimum on/off time: a bound, which the forward strategy cannot reach.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from ..units import J_PER_KWH
 from ..vehicles import VehicleConfig, load_vehicle
 
 #: architectures the bound can grid
-SUPPORTED = ("p1_ivt", "conventional_ivt", "bev")
+SUPPORTED = ("p1_ivt", "conventional_ivt", "bev", "series")
 
 MODE_NAMES = {MODE_OFF: "off", MODE_FUELLED: "fuelled", MODE_FUEL_CUT: "fuel cut"}
 
@@ -240,6 +243,10 @@ def optimal(
         out = _bev_backward(
             the_vehicle, p, tab, t_u, v, v_mean, accel, sin_g, cos_g, dt, initial_soc
         )
+    elif arch == "series":
+        out = _series_bound(
+            the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
+        )
     else:
         out = _engine_bound(
             the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
@@ -333,7 +340,7 @@ def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc)
     """The SOC-state recursion and the optimal trajectory read forwards from it."""
     dt = settings.dt_s
     ds = settings.soc_step
-    bt = vehicle.battery
+    bt = vehicle.battery or vehicle.traction_battery
     soc_start = vehicle.initial_soc if initial_soc is None else float(initial_soc)
     soc_end = soc_start if final_soc is None else float(final_soc)
     lo = max(bt.soc_min, min(soc_start, soc_end) - settings.soc_window)
@@ -379,6 +386,68 @@ def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc)
         "regenerated_kwh": float(-np.sum(np.minimum(p_el, 0.0)) * dt / J_PER_KWH),
     }
     return soc, node, fuel_k, p_el, p_batt, info
+
+
+#: the series bound's genset-power grid is no finer than this [W] (its range is the motor's
+#: whole demand plus the genset's, some 170 kW: 100 W nodes would cost 5x the time for < 0.5 %)
+SERIES_POWER_STEP_W = 500.0
+
+
+def _series_bound(
+    vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
+):
+    """The series hybrid: the motor's bus demand backwards, then the SOC recursion over the
+    battery power, whose every node is a genset power (off where it is the demand, to the
+    nearest node; the line's fuel where the genset delivers the difference)."""
+    from ..architectures.series import motor_demand
+
+    grade = np.arctan2(sin_g, cos_g)
+    t_m, w_m, p_motor = motor_demand(vehicle, run, v_mean, accel, grade)
+    line = run.maps["genset_line"]
+    dp_w = max(settings.power_step_w, SERIES_POWER_STEP_W)
+    lo = float(np.min(p_motor)) - line.max_power_w - dp_w
+    hi = float(np.max(p_motor)) + dp_w
+    n_lo = int(math.floor(lo / dp_w))
+    p0 = n_lo * dp_w
+    n_p = int(math.ceil(hi / dp_w)) - n_lo + 1
+    p_node = p0 + dp_w * np.arange(n_p)
+    p_gen = p_motor[:, None] - p_node[None, :]  # genset power of each node [W]
+    on = (p_gen > 0.5 * dp_w) & (p_gen <= line.max_power_w)
+    fuel = np.where(on, np.interp(p_gen, line.power_grid_w, line.fuel_rate_kg_s), np.inf)
+    off = np.abs(p_gen) <= 0.5 * dp_w
+    fuel[off] = 0.0
+    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+        vehicle, run.p, run.tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+    )
+    rows = np.arange(len(v_mean))
+    gen_w = np.where(off[rows, node], 0.0, p_gen[rows, node])
+    running = gen_w > 0.0
+    dt = settings.dt_s
+    data = {
+        "time_s": t_u,
+        "vehicle_speed_m_s": v,
+        "soc": soc,
+        "fuel_rate_kg_s": fuel_k,
+        "engine_speed_rad_s": np.where(
+            running, np.interp(gen_w, line.power_grid_w, line.speed_rad_s), 0.0
+        ),
+        "engine_torque_n_m": np.where(
+            running, np.interp(gen_w, line.power_grid_w, line.engine_torque_n_m), 0.0
+        ),
+        "engine_mode": np.where(running, MODE_FUELLED, MODE_OFF).astype(float),
+        "genset_electrical_power_w": gen_w,
+        "isa_torque_n_m": t_m,
+        "machine_speed_rad_s": w_m,
+        "isa_electrical_power_w": p_motor,
+        "battery_power_w": p_batt,
+    }
+    summary: dict[str, Any] = dict(soc_info)
+    summary["fuel_kg"] = float(np.sum(fuel_k) * dt)
+    summary["engine_fuelled_time_s"] = float(np.sum(running) * dt)
+    summary["regenerated_kwh"] = float(-np.sum(np.minimum(p_motor, 0.0)) * dt / J_PER_KWH)
+    summary["genset_starts"] = int(np.sum(np.diff(running.astype(int)) > 0) + int(running[0]))
+    summary["infeasible_steps"] = int(np.sum(~np.any(np.isfinite(fuel), axis=1)))
+    return data, summary
 
 
 def _bev_backward(vehicle, p, tab, t_u, v, v_mean, accel, sin_g, cos_g, dt, initial_soc):

@@ -104,6 +104,10 @@ def report_only_fields(vehicle: VehicleConfig) -> dict[str, str]:
     ):
         for key in STRATIFIED_ONLY_ENGINE_FIELDS:
             out[f"engine.{key}"] = "the engine has no stratified region (a limit is zero)"
+    if vehicle.architecture_name == "series":
+        out["traction_battery.charger_efficiency"] = (
+            "a series hybrid is never charged from the wall (the BEV's wall energy only)"
+        )
     if vehicle.body.test_mass_kg is not None:
         for path in vehicle.mass_breakdown_kg:
             out[path] = (
@@ -301,6 +305,12 @@ class VehicleConfig(Params):
                 f"series_supervisor.soc_low ({sup.soc_low}) .. soc_max_force_off "
                 f"({sup.soc_max_force_off}) must lie within (traction_battery.soc_min, "
                 f"traction_battery.soc_max) = ({bat.soc_min}, {bat.soc_max})"
+            )
+        if not self.engine.idle_speed_rpm < sup.genset_min_speed_rpm:
+            raise ValueError(
+                f"engine.idle_speed_rpm ({self.engine.idle_speed_rpm}), where the cranked engine "
+                f"is fuelled, must be below series_supervisor.genset_min_speed_rpm "
+                f"({sup.genset_min_speed_rpm})"
             )
         top_rpm = min(self.engine.max_speed_rpm, self.generator.max_speed_rpm)
         if sup.genset_max_speed_rpm > top_rpm:
