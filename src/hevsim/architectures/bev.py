@@ -230,11 +230,16 @@ def pack_driver_of(vehicle, packing) -> None:
 
 def pack_supervisor_of(vehicle, packing) -> None:
     """Braking and regeneration."""
-    sup = vehicle.ev_supervisor
-    p = packing.p
+    pack_braking(vehicle.ev_supervisor, packing.p, P_REGEN_MAX_POWER)
+
+
+def pack_braking(sup, p, regen_max_power_slot: int) -> None:
+    """The friction brakes and regeneration of an electric drive (``sup`` an
+    :class:`~hevsim.controllers.ev_supervisor.EvSupervisorParams`); the regeneration cap goes
+    into the architecture's own slot."""
     p[L.P_BRAKE_MAX_TORQUE] = sup.max_brake_torque_n_m
     p[L.P_REGEN_MIN_SPEED] = sup.regen_min_vehicle_speed_km_h / 3.6
-    p[P_REGEN_MAX_POWER] = sup.regen_max_power_w
+    p[regen_max_power_slot] = sup.regen_max_power_w
 
 
 def _initial_state(vehicle, v0_m_s, initial_soc, packing):

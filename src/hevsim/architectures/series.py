@@ -70,6 +70,7 @@ from .bev import (
     no_transmission_step,
     pack_battery_of,
     pack_body_of,
+    pack_braking,
     pack_driver_of,
     pack_machine_of,
     pack_reduction_of,
@@ -337,9 +338,7 @@ def pack_series_supervisor_of(vehicle, packing) -> None:
     """Braking, regeneration, the genset's line, strategy and on/off settings."""
     sup = vehicle.series_supervisor
     p = packing.p
-    p[L.P_BRAKE_MAX_TORQUE] = sup.max_brake_torque_n_m
-    p[L.P_REGEN_MIN_SPEED] = sup.regen_min_vehicle_speed_km_h / 3.6
-    p[P_REGEN_MAX_POWER] = sup.regen_max_power_w
+    pack_braking(sup, p, P_REGEN_MAX_POWER)
     # the ECU only turns the torque request into throttle: the generator holds the speed
     p[L.P_IDLE_KP] = 0.0
     p[L.P_IDLE_KI] = 0.0

@@ -21,23 +21,15 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from ..params import Params
+from .ev_supervisor import EvSupervisorParams
 
 
-class SeriesSupervisorParams(Params):
-    """Traction, regeneration and genset control of a series hybrid."""
+class SeriesSupervisorParams(EvSupervisorParams):
+    """Traction, regeneration and genset control of a series hybrid (braking and
+    regeneration as a battery-electric vehicle's)."""
 
     strategy: Literal["ecms", "thermostat"] = Field(
         "ecms", description="Genset power strategy: 'ecms' or 'thermostat' (power follower)"
-    )
-    max_brake_torque_n_m: float = Field(
-        ..., gt=0.0, le=20000.0, description="Friction brake torque at full pedal, all wheels [N m]"
-    )
-    regen_min_vehicle_speed_km_h: float = Field(
-        5.0, ge=0.0, le=50.0, description="No regeneration below this speed [km/h]"
-    )
-    regen_max_power_w: float = Field(
-        ..., gt=0.0, le=500e3, description="Most power regenerated at the wheels [W]"
     )
     soc_target: float = Field(0.55, gt=0.0, lt=1.0, description="SOC the strategy sustains [-]")
     soc_low: float = Field(
