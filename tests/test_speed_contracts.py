@@ -43,7 +43,7 @@ def test_every_module_kernel_is_compiled_without_reference_counting():
     assert not with_nrt, f"compiled with reference counting: {with_nrt}"
 
 
-@pytest.mark.parametrize("vehicle_name", ["baseline", "hev", "bev", "cx5_at"])
+@pytest.mark.parametrize("vehicle_name", ["baseline", "hev", "bev", "cx5_at", "note_epower"])
 def test_the_specialised_loop_counts_references_only_where_it_allocates(vehicle_name):
     vehicle = hevsim.load_vehicle(vehicle_name)
     kernels = vehicle.architecture.kernels(vehicle)
@@ -56,5 +56,6 @@ def test_the_specialised_loop_counts_references_only_where_it_allocates(vehicle_
 
 def test_every_architecture_is_checked():
     assert {
-        v.architecture_name for v in map(hevsim.load_vehicle, ("baseline", "hev", "bev", "cx5_at"))
+        v.architecture_name
+        for v in map(hevsim.load_vehicle, ("baseline", "hev", "bev", "cx5_at", "note_epower"))
     } == (set(ARCHITECTURES))
