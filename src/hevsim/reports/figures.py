@@ -67,8 +67,8 @@ def write_component_figures(
 
     Notes
     -----
-    All five figures are always written. A vehicle without ISA and battery (not
-    ``vehicle.is_hybrid``, e.g. the baseline) has no electric machine or pack of its own, so
+    All five figures are always written. A vehicle without the paper's ISA and battery (the
+    baseline, or another architecture's vehicle) has no such machine or pack of its own, so
     Figs. 5 and 6 then show the paper's default ISA and battery (:class:`IsaParams()` and
     :class:`BatteryParams()`: §3.2 and Table 3), the ones the paper's HEV uses.
 
@@ -83,8 +83,9 @@ def write_component_figures(
         vehicle = load_vehicle(vehicle)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    isa_params = vehicle.isa if vehicle.is_hybrid else IsaParams()
-    battery_params = vehicle.battery if vehicle.is_hybrid else BatteryParams()
+    # (a series hybrid is a hybrid without the paper's ISA and NiMH pack)
+    isa_params = vehicle.isa if vehicle.isa is not None else IsaParams()
+    battery_params = vehicle.battery if vehicle.battery is not None else BatteryParams()
     fig4, fig5, fig6, fig7, friction = (out / name for name in COMPONENT_FIGURE_NAMES)
     return [
         plot_bsfc_map(maps.engine_map(vehicle.engine), fig4),
