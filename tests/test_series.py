@@ -286,3 +286,33 @@ def test_dynamic_programming_bound_lies_between_the_floor_and_the_forward_run(ru
     assert np.all((rpm >= 2000.0 - 1e-6) & (rpm <= 4500.0 + 1e-6))
     sc = score(r)
     assert 0.0 < sc.excess < 0.25
+
+
+def test_series_through_the_faces(tmp_path):
+    """A series run prints, saves, plots (its genset figure instead of the IVT ratio) and
+    reports like any other; the component maps and the ISA plot, which it has no ISA for, do
+    not fail."""
+    from typer.testing import CliRunner
+
+    from hevsim import cli
+
+    runner = CliRunner()
+    out = tmp_path / "note.hevsim"
+    result = runner.invoke(
+        cli.app,
+        ["run", "-v", VEHICLE, "-c", "jp1015", "--out", str(out), "--plot", str(tmp_path)],
+    )
+    assert result.exit_code == 0, result.output
+    assert "fuel economy, SOC-corrected" in result.stdout
+    figures = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert f"{VEHICLE}_jp1015_genset.png" in figures
+    assert f"{VEHICLE}_jp1015_operating_points.png" in figures
+    for kind in ("engine", "fuel", "isa", "energy", "soc", "ratio", "bsfc"):
+        r = runner.invoke(
+            cli.app, ["plot", str(out), "--kind", kind, "--out", str(tmp_path / f"{kind}.png")]
+        )
+        assert r.exit_code == 0, (kind, r.output)
+    r = runner.invoke(cli.app, ["report", str(out), "--out", str(tmp_path / "r.html")])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(cli.app, ["maps", "--vehicle", VEHICLE, "--out", str(tmp_path / "maps")])
+    assert r.exit_code == 0, r.output

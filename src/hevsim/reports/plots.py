@@ -42,6 +42,7 @@ from hevsim.reports.run_plots import (
     _headroom_ylim,
     _plot_engine,
     _plot_gear,
+    _plot_genset,
     _plot_ratio,
     _plot_soc,
     _plot_speed,
@@ -489,7 +490,7 @@ def _fuel(results, labels, path: Path) -> Path:
 def _isa(results, labels, path: Path) -> Path:
     from hevsim.reports.electric_plot import plot_isa_efficiency
 
-    hybrids = [r for r in results if r.vehicle.is_hybrid]
+    hybrids = [r for r in results if r.vehicle.isa is not None]  # (a series hybrid has none)
     if not hybrids:
         return _not_applicable(
             results,
@@ -598,6 +599,8 @@ def plot(
         with_ratio = [
             (run, lab) for run, lab in zip(runs, labels, strict=True) if "ratio" in run.data
         ]
+        if not with_ratio and "generator_torque_n_m" in r.data:  # a series hybrid: its genset
+            return _plot_genset(r, path)
         if not with_ratio:
             return _plot_gear(r, path)
         if len(with_ratio) == 1:
