@@ -3,7 +3,7 @@
 Run from the repository root::
 
     PYTHONPATH=src python benchmarks/bench_simulate.py
-        [--vehicle baseline|hev|bev|cx5_at|explorer_hev]
+        [--vehicle baseline|hev|bev|cx5_at|cla250_dct|explorer_hev|prius|note_epower]
         [--cycles nedc ftp75 hwfet jp1015] [--repeat 3]
 
 Prints one JSON document. For each cycle:
@@ -112,7 +112,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--vehicle",
         default="baseline",
-        choices=("baseline", "hev", "bev", "cx5_at", "cla250_dct", "explorer_hev"),
+        choices=(
+            "baseline",
+            "hev",
+            "bev",
+            "cx5_at",
+            "cla250_dct",
+            "explorer_hev",
+            "prius",
+            "note_epower",
+        ),
     )
     parser.add_argument(
         "--cycles",

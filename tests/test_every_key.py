@@ -66,6 +66,20 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     # accelerator is held: on the walker only with cheap electricity (s0 = 1)
     "prius": [{}, {"split_supervisor.ecms_equivalence_factor": 1.0}],
     "explorer_hev": [{}, {"supervisor.idle_stop": False}],
+    # the series hybrid's genset starts on this short cycle only below soc_low (ECMS) or
+    # under the thermostat strategy; a thermostat charging hard crosses soc_high; an ECMS
+    # that values charge highly runs into soc_max_force_off, and the regeneration down the
+    # hill after it toward soc_max
+    "note_epower": [
+        {},
+        {"traction_battery.initial_soc": 0.38},
+        {
+            "series_supervisor.strategy": "thermostat",
+            "traction_battery.initial_soc": 0.39,
+            "series_supervisor.thermostat_charge_gain_w": 1e6,
+        },
+        {"traction_battery.initial_soc": 0.74, "series_supervisor.ecms_equivalence_factor": 9.0},
+    ],
 }
 
 #: Values to try for a field, beside the generic few-per-cent steps, where a small step
@@ -79,14 +93,15 @@ HINTS: dict[str, list[Any]] = {
     # protection limits, well outside the SOC a short run reaches: put them at the start SOC
     "battery.soc_min": [0.6],
     "battery.soc_max": [0.6],
-    "traction_battery.soc_min": [0.9],
-    "traction_battery.soc_max": [0.9],
+    "traction_battery.soc_min": [0.9, 0.39],
+    "traction_battery.soc_max": [0.9, 0.77],
     # the Prius pack's voltage window is wider than its current limits allow for: narrow it
     # until it binds (28 modules at about 7.7 V open-circuit)
     "battery.module_voltage_min_v": [7.3],
     # the power-split's SOC floor for the engine: put it at the target, which the run crosses
     "split_supervisor.soc_engine_on": [0.6],
     "battery.module_voltage_max_v": [7.9],
+    "series_supervisor.soc_high": [0.56],
     # the cell cut-off binds only on a strong draw: put it just under the loaded voltage
     "traction_battery.cell_voltage_min_v": [3.98],
 }
@@ -300,6 +315,7 @@ def test_every_key_changes_the_run_or_is_report_only(name, path):
         "battery.mass_kg",
         "motor.mass_kg",
         "traction_battery.mass_kg",
+        "generator.mass_kg",
     ],
 )
 def test_component_masses_change_the_run_when_the_mass_is_derived(name, path):

@@ -25,7 +25,7 @@ from hevsim.sim.pack import new_run_arrays, pack, run_compiled
 pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="kernels are plain Python")
 
 #: a built-in vehicle of each architecture
-ONE_PER_ARCHITECTURE = ("baseline", "hev", "bev", "cx5_at", "prius", "explorer_hev")
+ONE_PER_ARCHITECTURE = ("baseline", "hev", "bev", "cx5_at", "prius", "explorer_hev", "note_epower")
 
 #: entry points that allocate their arrays (once per run) and so keep reference counting
 ALLOCATING = {"run_kernel"}

@@ -51,7 +51,11 @@ X_ENGINE_SPEED = 36  # engine crankshaft when K0 separates it from the motor sha
 X_K0 = 37  # K0 engagement 0..1, after its actuator lag [-]
 X_E_K0_LOSS = 38  # K0 slip loss (and the kinetic energy lost when it locks)
 X_E_ENGINE_KINETIC = 39  # kinetic energy of the engine shaft, set at each communication point
-N_STATES = 40
+# series hybrid (appended): the generator on the genset shaft (X_INPUT_SPEED is the genset speed)
+X_GEN_TORQUE = 40  # generator shaft torque, after its lag [N m] (negative generating)
+X_E_GEN_LOSS = 41  # generator and inverter losses
+X_E_GEN_ELECTRICAL = 42  # electrical energy the generator delivered to the DC bus (report only)
+N_STATES = 43
 #: the paper's states (0 .. X_E_REGEN): an architecture without the stepped automatic's appended
 #: states integrates only these (``Architecture.n_states``)
 N_PAPER_STATES = X_E_REGEN + 1
@@ -75,7 +79,9 @@ A_MG2_SPEED = 12  # MG2 speed [rad/s]
 A_MG1_ELEC_POWER = 13  # MG1 electrical power [W] (negative generating)
 # P2 hybrid (appended)
 A_K0_TORQUE = 14  # torque the K0 passes from the engine to the motor shaft [N m]
-N_AUX = 15
+# series hybrid (appended)
+A_GEN_ELEC_POWER = 15  # generator electrical power [W] (negative delivering to the bus)
+N_AUX = 16
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
@@ -104,7 +110,9 @@ U_MG1_TORQUE = 19  # MG1 torque command [N m]
 # P2 hybrid (appended); K0 locked or slipping is U_CLUTCH_LOCKED (the P2's clutch is K0)
 U_K0 = 20  # K0 engagement command 0..1
 U_K0_SIGN = 21  # sign of the K0 slip torque held over one interval while it slips
-N_INPUTS = 22
+# series hybrid (appended)
+U_GEN_TORQUE = 22  # generator torque command [N m]
+N_INPUTS = 23
 
 # --- scalar parameters, packed into one float64 array ---
 P_INPUT_INERTIA = 0  # engine + flywheel + ISA + IVT input [kg m2]
@@ -258,7 +266,14 @@ T_MG1_MAX_GEN = 26  # [speed] [N m], positive magnitude
 T_SPLIT_ENGINE_POWER = 27  # [s x wheel power, vehicle speed] ECMS engine power, 0 = off [W]
 T_SPLIT_LINE_SPEED = 28  # [engine power] best-efficiency engine speed [rad/s]
 T_SPLIT_ENGINE_SPEED = 29  # [s x wheel power, vehicle speed] ECMS engine speed [rad/s]
-N_TABLES = 30
+# series hybrid (appended)
+T_GEN_LOSS = 30  # [speed, torque] generator and inverter loss [W]
+T_GEN_MAX_MOTOR = 31  # [speed] generator envelope, motoring (cranking) [N m]
+T_GEN_MAX_GEN = 32  # [speed] generator envelope, generating, positive magnitude [N m]
+T_GENSET_SPEED = 33  # [genset electrical power] best-efficiency line: speed [rad/s]
+T_GENSET_TORQUE = 34  # [genset electrical power] best-efficiency line: engine torque [N m]
+T_GENSET_FUEL = 35  # [genset electrical power] best-efficiency line: fuel rate [kg/s]
+N_TABLES = 36
 N_PARAMS = P_TABLES + 3 * N_TABLES
 
 # --- supervisory-controller state (8 ms) and local-controller state (1 kHz) ---
@@ -350,7 +365,10 @@ S_FUEL_CUT_STEPS = 20
 S_GEAR_SHIFTS = 21  # completed gear shifts
 # power-split (appended)
 S_MG1_LIMITED = 22  # 1 kHz steps where MG1's speed-control torque hit its envelope
-N_STATUS = 23
+# series hybrid (appended)
+S_GENSET_SHORT_RUNS = 23  # genset stops before its minimum on time (forced by the SOC ceiling)
+S_GENSET_FORCED_STARTS = 24  # genset starts before its minimum off time (the bus needed it)
+N_STATUS = 25
 
 # --- log channels ---
 L_TIME = 0
@@ -391,7 +409,10 @@ L_MG2_SPEED = 33
 # P2 hybrid (appended)
 L_ENGINE_SHAFT_SPEED = 34
 L_K0 = 35
-N_LOG = 36
+# series hybrid (appended)
+L_GEN_TORQUE = 36
+L_GEN_POWER_ELEC = 37
+N_LOG = 38
 
 LOG_CHANNELS = (
     ("time_s", "s", "simulation time"),
@@ -440,6 +461,9 @@ LOG_CHANNELS = (
         "engine crankshaft speed (P2: apart from the motor shaft)",
     ),
     ("k0_engagement", "-", "disconnect clutch K0 engagement 0..1"),
+    # series hybrid (appended)
+    ("generator_torque_n_m", "N m", "generator torque on the genset shaft (negative generating)"),
+    ("generator_electrical_power_w", "W", "generator electrical power (negative delivering)"),
 )
 assert len(LOG_CHANNELS) == N_LOG
 

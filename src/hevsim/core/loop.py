@@ -361,6 +361,8 @@ def run_segment(
             row[L.L_MG2_SPEED] = aux[L.A_MG2_SPEED]
             row[L.L_ENGINE_SHAFT_SPEED] = x[L.X_ENGINE_SPEED]
             row[L.L_K0] = x[L.X_K0]
+            row[L.L_GEN_TORQUE] = x[L.X_GEN_TORQUE]
+            row[L.L_GEN_POWER_ELEC] = aux[L.A_GEN_ELEC_POWER]
             n_logged += 1
         if step == n_steps:
             ls[LS_DONE] = 1.0

@@ -148,6 +148,13 @@ SUMMARY_KEYS = frozenset(
         "engine_stops",
         "k0_locks",
         "k0_unlocks",
+        # series hybrids: the genset
+        "genset_starts",
+        "genset_starts_per_km",
+        "genset_short_runs",
+        "genset_forced_starts",
+        "genset_electrical_kwh",
+        "genset_mean_efficiency",
         # the driver (issue 13): pedal changes, braking against the powertrain
         "accelerator_to_brake_switches",
         "brake_energy_while_driving_j",

@@ -56,6 +56,7 @@ from ..components.reduction import ReductionParams
 from ..components.torque_converter import TorqueConverterParams
 from ..controllers.driver import DriverParams
 from ..controllers.ev_supervisor import EvSupervisorParams
+from ..controllers.series_supervisor import SeriesSupervisorParams
 from ..controllers.shift_schedule import ShiftScheduleParams
 from ..controllers.split_supervisor import PowerSplitSupervisorParams
 from ..controllers.supervisor import (
@@ -107,6 +108,10 @@ def report_only_fields(vehicle: VehicleConfig) -> dict[str, str]:
     ):
         for key in STRATIFIED_ONLY_ENGINE_FIELDS:
             out[f"engine.{key}"] = "the engine has no stratified region (a limit is zero)"
+    if vehicle.architecture_name == "series":
+        out["traction_battery.charger_efficiency"] = (
+            "a series hybrid is never charged from the wall (the BEV's wall energy only)"
+        )
     if vehicle.body.test_mass_kg is not None:
         for path in vehicle.mass_breakdown_kg:
             out[path] = (
@@ -198,6 +203,10 @@ class VehicleConfig(Params):
     split_supervisor: PowerSplitSupervisorParams | None = None
     # P2 hybrid (architecture "p2_at"): the disconnect clutch; the machine is [isa]
     k0_clutch: K0ClutchParams | None = None
+    # series hybrid (architecture "series"): also [engine], [motor], [reduction],
+    # [traction_battery]
+    generator: IsaParams | None = None
+    series_supervisor: SeriesSupervisorParams | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -239,6 +248,9 @@ class VehicleConfig(Params):
                     raise ValueError(f"a battery-electric vehicle needs [{table}]")
             if self.accessory.kind != "electrical":
                 raise ValueError("accessory.kind must be 'electrical' without an engine")
+            return self
+        if self.architecture_name == "series":
+            self._series_is_complete()
             return self
         if self.architecture_name == "power_split":
             return self._power_split_is_complete()
@@ -346,6 +358,34 @@ class VehicleConfig(Params):
             )
         return self
 
+    def _series_is_complete(self) -> None:
+        tables = ("generator", "motor", "reduction", "traction_battery", "series_supervisor")
+        for table in tables:
+            if getattr(self, table) is None:
+                raise ValueError(f"a series hybrid needs [{table}]")
+        if self.accessory.kind != "electrical":
+            raise ValueError("accessory.kind must be 'electrical' on a series hybrid")
+        sup = self.series_supervisor
+        bat = self.traction_battery
+        if not (bat.soc_min < sup.soc_low and sup.soc_max_force_off < bat.soc_max):
+            raise ValueError(
+                f"series_supervisor.soc_low ({sup.soc_low}) .. soc_max_force_off "
+                f"({sup.soc_max_force_off}) must lie within (traction_battery.soc_min, "
+                f"traction_battery.soc_max) = ({bat.soc_min}, {bat.soc_max})"
+            )
+        if not self.engine.idle_speed_rpm < sup.genset_min_speed_rpm:
+            raise ValueError(
+                f"engine.idle_speed_rpm ({self.engine.idle_speed_rpm}), where the cranked engine "
+                f"is fuelled, must be below series_supervisor.genset_min_speed_rpm "
+                f"({sup.genset_min_speed_rpm})"
+            )
+        top_rpm = min(self.engine.max_speed_rpm, self.generator.max_speed_rpm)
+        if sup.genset_max_speed_rpm > top_rpm:
+            raise ValueError(
+                f"series_supervisor.genset_max_speed_rpm ({sup.genset_max_speed_rpm}) exceeds "
+                f"the engine's or the generator's max_speed_rpm ({top_rpm})"
+            )
+
     @property
     def derived_test_mass_kg(self) -> float:
         """Test mass from the components [kg]: glider + engine + IVT (+ ISA + battery)."""
@@ -357,6 +397,14 @@ class VehicleConfig(Params):
         if self.architecture_name == "bev":
             return {
                 "body.glider_mass_kg": self.body.glider_mass_kg,
+                "motor.mass_kg": self.motor.mass_kg,
+                "traction_battery.mass_kg": self.traction_battery.mass_kg,
+            }
+        if self.architecture_name == "series":
+            return {
+                "body.glider_mass_kg": self.body.glider_mass_kg,
+                "engine.mass_kg": self.engine.mass_kg,
+                "generator.mass_kg": self.generator.mass_kg,
                 "motor.mass_kg": self.motor.mass_kg,
                 "traction_battery.mass_kg": self.traction_battery.mass_kg,
             }
