@@ -503,6 +503,7 @@ ARCHITECTURE = Architecture(
     + ("mode", "wheel_power_demand_w"),
     has_engine=True,
     has_battery=True,
+    n_states=L.X_E_ENGINE_KINETIC + 1,  # the series hybrid's states come after
     unused_fields=(
         "supervisor.governor_gain_n_m_per_rad_s",
         "supervisor.engine_speed_rate_up_rpm_s",

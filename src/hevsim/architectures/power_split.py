@@ -564,6 +564,7 @@ ARCHITECTURE = Architecture(
     + ("engine_speed_target_rad_s",),
     has_engine=True,
     has_battery=True,
+    n_states=L.X_E_MG1_KINETIC + 1,  # the power-split's states come before the P2's and the series'
     unused_fields=("rates.tcu_period_s",),
     step_interface_refused="its commands (engine power and speed target, ring torque for MG1 "
     "and MG2) are not in the step interface's engine, IVT and ISA commands",
