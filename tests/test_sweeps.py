@@ -358,13 +358,13 @@ def test_local_processes_and_dask_cluster_give_the_same_table(tmp_path, short_cs
     assert np.isfinite(t["fuel_economy_corrected_km_per_l"]).all()
     np.testing.assert_allclose(t["isa.max_power_generating_w"], [14000.0, 17500.0, 21000.0])
     assert (t["audit_residual_fraction"].abs() < 1e-3).all()
-    # the summary names a sweep may keep are those a corrected hybrid run produces, a
-    # battery-electric run's, a stepped automatic's and a series hybrid's
+    # the summary names a sweep may keep are those a corrected hybrid run produces and those
+    # of the other architectures' runs
     rec = next(iter(read_journal(tmp_path / "local").values()))
-    bev = hevsim.simulate("bev", "jp1015").summary
-    automatic = hevsim.simulate("cx5_at", "jp1015").summary
-    series = hevsim.simulate("note_epower", "jp1015").summary
-    assert set(rec["summary"]) | set(bev) | set(automatic) | set(series) == SUMMARY_KEYS
+    names = set(rec["summary"])
+    for other in ("bev", "cx5_at", "prius", "explorer_hev", "note_epower"):
+        names |= set(hevsim.simulate(other, "jp1015").summary)
+    assert names == SUMMARY_KEYS
     meta = json.loads((tmp_path / "local" / "sweep.json").read_text())
     assert meta["inputs"] == list(t.columns[3:6])
 
