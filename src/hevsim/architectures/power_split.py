@@ -76,6 +76,7 @@ from ..components.planetary_kernels import (
     P_LEVER_B,
     P_MESH_EFFICIENCY,
     P_MG1_MAX_SPEED,
+    P_MG1_MAX_TORQUE,
     P_MG2_RATIO,
     P_RING_K,
     lever_dynamics,
@@ -102,9 +103,18 @@ from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
-from .base import Architecture, set_tolerances
+from .base import Architecture, ControlInterface, set_tolerances
 from .bev import no_transmission_step
 from .fuel import battery_summary, fuel_summary
+from .hybrid_control import (
+    BATTERY_SENSORS,
+    ENGINE_SENSORS,
+    MOTOR_SENSORS,
+    battery_sensors,
+    common_limits,
+    engine_sensors,
+    motor_sensors,
+)
 from .ivt_driveline import engine_on_shaft, pack_driver_of, pack_engine_of
 from .p1_ivt import pack_battery_of
 
@@ -521,6 +531,63 @@ def _summary(vehicle, packing, x0, x1, status, audit, duration_s):
     return s
 
 
+def _sensors(stepped) -> dict[str, float]:
+    """The power-split's sensors at a tick: the engine (carrier), MG1 (sun), MG2 (in the
+    motor's sensors, its window with MG1's present power on the battery, as its controller
+    has it) and the battery."""
+    x, p, tab = stepped.x, stepped.run.p, stepped.run.tab
+    w_c = float(x[L.X_INPUT_SPEED])
+    w_r = float(p[P_RING_K] * x[L.X_VEHICLE_SPEED])
+    w_s = float(sun_speed(p, w_c, w_r))
+    t_mg1 = float(x[L.X_MG1_TORQUE])
+    p_mg1_w = t_mg1 * w_s + float(mg1_loss_power(p, tab, w_s, t_mg1))
+    values = engine_sensors(stepped, w_c)
+    battery = battery_sensors(stepped)
+    values.update(battery)
+    values.update(motor_sensors(stepped, float(p[P_MG2_RATIO]) * w_r, p_mg1_w, battery))
+    values["mg1_speed_rad_s"] = w_s
+    values["mg1_torque_n_m"] = t_mg1
+    return values
+
+
+def _limits(p) -> dict[str, tuple[float, float]]:
+    # the ring torque both machines can give at most: MG2 through its gear, MG1's reaction
+    t_ring = float(p[P_MG2_RATIO] * p[L.P_ISA_MAX_TORQUE] + p[P_LEVER_B] * p[P_MG1_MAX_TORQUE])
+    limits = common_limits(p)
+    del limits["motor_torque_n_m"]
+    return limits | {
+        "engine_speed_target_rad_s": (0.0, float(p[P_ENGINE_MAX_SPEED])),
+        "ring_torque_n_m": (-t_ring, t_ring),
+    }
+
+
+#: a user's controller commands the engine's torque and speed (MG1 holds the speed), the ring
+#: torque (MG2 gives it less MG1's reaction) and the brakes; what its SCU writes
+CONTROL = ControlInterface(
+    commands=(
+        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
+        ("engine_speed_target_rad_s", L.R_TARGET_SPEED),
+        ("ring_torque_n_m", L.R_RING_TORQUE),
+        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
+        ("fuel_on", L.R_FUEL_ON),
+        ("engine_on", L.R_ENGINE_ON),
+    ),
+    required=(
+        "engine_torque_n_m",
+        "engine_speed_target_rad_s",
+        "ring_torque_n_m",
+        "brake_torque_n_m",
+    ),
+    sensors=ENGINE_SENSORS
+    + ("mg1_speed_rad_s", "mg1_torque_n_m")
+    + MOTOR_SENSORS
+    + BATTERY_SENSORS,
+    defaults=(("fuel_on", 1.0), ("engine_on", 1.0)),
+    limits=_limits,
+    read=_sensors,
+)
+
+
 ARCHITECTURE = Architecture(
     name="power_split",
     description="power-split hybrid: engine on the carrier, MG1 on the sun, MG2 on the ring",
@@ -566,6 +633,5 @@ ARCHITECTURE = Architecture(
     has_battery=True,
     n_states=L.X_E_MG1_KINETIC + 1,  # the power-split's states come before the P2's and the series'
     unused_fields=("rates.tcu_period_s",),
-    step_interface_refused="its commands (engine power and speed target, ring torque for MG1 "
-    "and MG2) are not in the step interface's engine, IVT and ISA commands",
+    control=CONTROL,
 )

@@ -64,7 +64,7 @@ from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import J_PER_KWH, RAD_S_PER_RPM
-from .base import Architecture, set_tolerances
+from .base import Architecture, ControlInterface, set_tolerances
 from .bev import (
     electric_drive,
     no_transmission_step,
@@ -77,6 +77,15 @@ from .bev import (
     regen_blend,
 )
 from .fuel import battery_summary, fuel_summary
+from .hybrid_control import (
+    BATTERY_SENSORS,
+    ENGINE_SENSORS,
+    MOTOR_SENSORS,
+    battery_sensors,
+    common_limits,
+    engine_sensors,
+    motor_sensors,
+)
 from .ivt_driveline import pack_engine_of
 
 #: the architecture's own parameter slots, after the generator's
@@ -94,7 +103,8 @@ P_GS_MIN_POWER = L.P_ARCH + N_GEN_PARAMS + 10  # least power while running [W]
 P_GS_MIN_SPEED = L.P_ARCH + N_GEN_PARAMS + 11  # cranking target, low end of the line [rad/s]
 P_GS_CHARGE_GAIN = L.P_ARCH + N_GEN_PARAMS + 12  # thermostat: W per unit SOC deficit
 P_GS_FILTER_TAU = L.P_ARCH + N_GEN_PARAMS + 13  # [s]
-N_SERIES_PARAMS = N_GEN_PARAMS + 14
+P_GS_MAX_SPEED = L.P_ARCH + N_GEN_PARAMS + 14  # top of the line: a speed target's limit [rad/s]
+N_SERIES_PARAMS = N_GEN_PARAMS + 15
 assert N_SERIES_PARAMS <= L.N_ARCH_PARAMS
 
 #: controller memory, after the generator's
@@ -362,6 +372,7 @@ def pack_series_supervisor_of(vehicle, packing) -> None:
     p[P_GS_MIN_SPEED] = sup.genset_min_speed_rpm * RAD_S_PER_RPM
     p[P_GS_CHARGE_GAIN] = sup.thermostat_charge_gain_w
     p[P_GS_FILTER_TAU] = sup.genset_power_filter_s
+    p[P_GS_MAX_SPEED] = sup.genset_max_speed_rpm * RAD_S_PER_RPM
     line = genset_line(
         vehicle.engine, vehicle.generator, sup.genset_min_speed_rpm, sup.genset_max_speed_rpm
     )
@@ -455,6 +466,50 @@ def _summary(vehicle, packing, x0, x1, status, audit, duration_s):
     return s
 
 
+def _sensors(stepped) -> dict[str, float]:
+    """The series hybrid's sensors at a tick: the genset shaft (engine speed), the traction
+    motor (its window with the generator's present power on the bus, as its MCU has it) and
+    the battery."""
+    x, p, tab = stepped.x, stepped.run.p, stepped.run.tab
+    w_m = float(p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS] * x[L.X_VEHICLE_SPEED])
+    values = engine_sensors(stepped, float(x[L.X_INPUT_SPEED]))
+    battery = battery_sensors(stepped)
+    values.update(battery)
+    values.update(motor_sensors(stepped, w_m, float(generator_power_now(x, p, tab)), battery))
+    return values
+
+
+def _limits(p) -> dict[str, tuple[float, float]]:
+    return common_limits(p) | {"engine_speed_target_rad_s": (0.0, float(p[P_GS_MAX_SPEED]))}
+
+
+#: a user's controller commands the genset (on/off, the engine's torque and fuel, the speed
+#: the generator holds), the traction motor's torque and the brakes; what its SCU writes
+CONTROL = ControlInterface(
+    commands=(
+        ("engine_on", L.R_ENGINE_ON),
+        ("fuel_on", L.R_FUEL_ON),
+        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
+        ("engine_speed_target_rad_s", L.R_TARGET_SPEED),
+        ("motor_torque_n_m", L.R_ISA_TORQUE),
+        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
+    ),
+    # the genset's on/off and fuel have no safe default: given at every tick
+    required=(
+        "engine_on",
+        "fuel_on",
+        "engine_torque_n_m",
+        "engine_speed_target_rad_s",
+        "motor_torque_n_m",
+        "brake_torque_n_m",
+    ),
+    sensors=ENGINE_SENSORS + MOTOR_SENSORS + BATTERY_SENSORS,
+    defaults=(),
+    limits=_limits,
+    read=_sensors,
+)
+
+
 ARCHITECTURE = Architecture(
     name="series",
     description="series hybrid: genset (engine + generator), traction motor, reduction, Li-ion",
@@ -491,6 +546,5 @@ ARCHITECTURE = Architecture(
     has_engine=True,
     has_battery=True,
     unused_fields=("rates.tcu_period_s",),  # a single reduction has no TCU
-    step_interface_refused="its genset power and on/off and the traction motor's torque are not "
-    "commands of the step interface (engine, IVT and ISA)",
+    control=CONTROL,
 )

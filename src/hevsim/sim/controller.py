@@ -11,13 +11,19 @@ Which commands it gives and which sensors it reads depend on the vehicle's archi
 (:class:`hevsim.architectures.base.ControlInterface`, ``Architecture.control``): the IVT
 vehicles take an engine torque, an IVT ratio, a brake torque and the ISA's; ``conventional_at``
 an engine torque, a gear, the converter lock-up and a brake torque; ``bev`` a motor torque and
-a brake torque. A sensor the architecture does not offer reads NaN; a command it does not take
-is refused.
+a brake torque; ``p2_at`` an engine and a machine torque, K0, a gear, the lock-up and a brake
+torque; ``power_split`` an engine torque and speed target (MG1 holds it), a ring torque (MG2
+gives it) and a brake torque; ``series`` the genset's engine torque and speed target (the
+generator holds it), the traction motor's torque and a brake torque, and the genset's on/off.
+A sensor the architecture does not offer reads NaN; a command it does not take is refused.
 
-It keeps its own state. ``hevsim.simulate(vehicle, cycle, controller=...)`` advances the
-compiled plant and the compiled local controllers (driver, ECU, MCU, BCU at 1 kHz, TCU at
-8 ms) one controller period at a time and calls Python only at the ticks; the commands are held
-(zero-order hold) until the next tick, exactly as the built-in SCU's are. The local
+It keeps its own state. A controller that also defines ``bind(run)`` is given the
+:class:`~hevsim.sim.stepping.SteppedRun` before ``reset`` (to read the plant's arrays, e.g.
+to mirror the built-in strategy in a test). ``hevsim.simulate(vehicle, cycle,
+controller=...)`` advances the compiled plant and the compiled local controllers (driver,
+ECU, MCU, BCU at 1 kHz, TCU at 8 ms) one controller period at a time and calls Python only at
+the ticks; the commands are held (zero-order hold) until the next tick, exactly as the
+built-in SCU's are. The local
 controllers still translate and saturate the commands (ECU: torque to throttle and idle
 control; TCU: ratio range; BCU: brake range; MCU: ISA envelope and battery limits).
 
@@ -30,7 +36,8 @@ time_s                    s         simulation time of the tick
 accelerator_pedal         -         driver's accelerator 0..1 (Table 6 PID)
 brake_pedal               -         driver's brake 0..1
 vehicle_speed_m_s         m/s       vehicle speed
-engine_speed_rad_s        rad/s     input-shaft (engine, ISA) speed
+engine_speed_rad_s        rad/s     engine (crankshaft) speed: the input shaft (IVT, automatic),
+                                    the engine shaft (P2), the carrier (power-split), the genset
 ratio                     -         IVT ratio R = w_out / w_in (0 geared neutral)
 clutch_engagement         -         clutch engagement 0..1
 grade_rad                 rad       road grade
@@ -47,10 +54,16 @@ gear                      -         engaged gear of a stepped gearbox (the old o
 shifting                  -         1 while the gearbox runs a shift, 0 in gear
 turbine_speed_rad_s       rad/s     gearbox input speed (converter turbine, or the clutch's)
 lockup_engagement         -         lock-up clutch engagement 0..1 (DCT, AMT: launch clutch)
-motor_speed_rad_s         rad/s     traction motor speed (bev)
-motor_torque_n_m          N m       traction motor torque now (bev)
-motor_torque_min_n_m      N m       most generating torque the motor and battery allow now
-motor_torque_max_n_m      N m       most motoring torque the motor and battery allow now
+motor_speed_rad_s         rad/s     traction machine speed (bev, series; P2 machine; MG2)
+motor_torque_n_m          N m       traction machine torque now (bev, series; P2 machine; MG2)
+motor_torque_min_n_m      N m       most generating torque the machine and battery allow now
+motor_torque_max_n_m      N m       most motoring torque the machine and battery allow now
+mg1_speed_rad_s           rad/s     MG1 (sun) speed of the power-split
+mg1_torque_n_m            N m       MG1 torque now (power-split)
+k0_engagement             -         K0 disconnect clutch engagement 0..1 (P2)
+k0_locked                 -         1 while K0 is locked (engine and machine shafts as one)
+battery_discharge_limit_w W         most power the battery gives now (terminal)
+battery_charge_limit_w    W         most power the battery takes now (terminal)
 ========================  ========  ===========================================================
 
 ========================  ========  ===========================================================
@@ -66,7 +79,12 @@ engine_on                 bool      False lets the engine stop (True default)
 gear                      -         gear wanted, a whole number 1..n (TCU: one shift at a time)
 lockup                    -         converter lock-up wanted 0..1 (0 default; a DCT's or AMT's
                                     launch clutch is the TCU's own)
-motor_torque_n_m          N m       traction motor torque request, within +-its maximum torque
+motor_torque_n_m          N m       traction machine torque request, within +-its maximum torque
+engine_speed_target_rad_s rad/s     engine speed held by MG1 (power-split) or the generator
+                                    (series), 0..the engine's (genset's) maximum speed
+ring_torque_n_m           N m       torque at the power-split's ring: MG2 gives it less MG1's
+                                    reaction, within its envelope and the battery
+k0                        -         K0 engagement request 0..1 (P2; 1 default)
 ========================  ========  ===========================================================
 """
 
@@ -118,6 +136,12 @@ class Sensors:
     motor_torque_n_m: float = _NAN
     motor_torque_min_n_m: float = _NAN
     motor_torque_max_n_m: float = _NAN
+    mg1_speed_rad_s: float = _NAN
+    mg1_torque_n_m: float = _NAN
+    k0_engagement: float = _NAN
+    k0_locked: float = _NAN
+    battery_discharge_limit_w: float = _NAN
+    battery_charge_limit_w: float = _NAN
 
 
 @dataclass(frozen=True)
@@ -136,6 +160,9 @@ class Commands:
     gear: float | None = None
     lockup: float | None = None
     motor_torque_n_m: float | None = None
+    engine_speed_target_rad_s: float | None = None
+    ring_torque_n_m: float | None = None
+    k0: float | None = None
 
 
 COMMAND_NAMES = tuple(f.name for f in fields(Commands))
@@ -287,6 +314,7 @@ def run_with_controller(run, controller, vehicle, cycle, arrays):
     builtin = isinstance(controller, BuiltinSupervisor)
     if builtin:
         controller.period_s = n_scu * dt
+    if callable(getattr(controller, "bind", None)):
         controller.bind(stepped)
     try:
         controller.reset(vehicle, cycle)

@@ -160,14 +160,14 @@ class SteppedRun:
         local controllers read over the bus beside the commands is filled from the sensors."""
         control = self.control
         r = self.arrays.r
-        for name, slot in control.commands:
-            r[slot] = float(values[name])
         if wheel_power_w is not None:
             r[L.R_WHEEL_POWER] = wheel_power_w
             r[L.R_MODE] = -1.0
-            r[L.R_TARGET_SPEED] = math.nan
-            if control.bus is not None:
-                control.bus(r, self.x, self.run.p, self.run.tab)
+            r[L.R_TARGET_SPEED] = math.nan  # unless a command (power-split, series) sets it
+        for name, slot in control.commands:
+            r[slot] = float(values[name])
+        if wheel_power_w is not None and control.bus is not None:
+            control.bus(r, self.x, self.run.p, self.run.tab)
 
     def builtin_requests(self, period_s: float) -> dict[str, float]:
         """The built-in compiled strategy's requests for this tick (its memory lives in the
@@ -201,10 +201,4 @@ def check_steppable(run: PackedRun, who: str) -> None:
         raise SimulationError(
             f"{who}: architecture {run.architecture.name!r} declares no commands for a "
             "controller of one's own (Architecture.control); use its built-in controllers"
-        )
-    if run.architecture.step_interface_refused:
-        raise SimulationError(
-            f"{who}: architecture {run.architecture.name!r} cannot be driven through the step "
-            f"interface yet: {run.architecture.step_interface_refused} (use its built-in "
-            "controllers)"
         )
