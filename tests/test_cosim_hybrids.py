@@ -14,8 +14,8 @@ import pytest
 import hevsim
 from hevsim.cosim import Commands, ControllerError
 from hevsim.cosim.fmi import plant_signals
-from hevsim.sim.controller import BOOL_COMMANDS
 from hevsim.cycles import DriveCycle
+from hevsim.sim.controller import BOOL_COMMANDS
 
 CONFIG = hevsim.SimulationConfig(soc_correction="none", on_trace_miss="ignore")
 #: the first 300 s of FTP-75 (its first four hills)
@@ -158,9 +158,7 @@ STARTS = {"explorer_hev": "engine_starts", "prius": "engine_starts", "note_epowe
 
 
 @pytest.mark.parametrize("vehicle", sorted(HYBRIDS))
-def test_a_controller_from_outside_drives_each_hybrid_as_its_builtin_strategy(
-    vehicle, ftp75_start
-):
+def test_a_controller_from_outside_drives_each_hybrid_as_its_builtin_strategy(vehicle, ftp75_start):
     """The mirror follows the cycle within the driver's tolerance and burns the built-in
     run's fuel, ends at its SOC and starts the engine as often. Its commands are the built-in
     SCU's and the local controllers read only the commands and what the architecture's bus
