@@ -342,7 +342,9 @@ def test_the_fast_fidelity_agrees_with_the_full_one(vehicle, ftp75):
     assert abs(fast.summary["audit_residual_fraction"]) < 1e-5
 
 
-def test_step_interface_refuses_the_power_split_clearly():
+def test_step_interface_refuses_ivt_commands_on_the_power_split_clearly():
+    """A user's controller drives the power-split through its own commands
+    (``tests/test_cosim_hybrids.py``); the IVT's are refused by name."""
     from hevsim.cosim import Commands
     from hevsim.errors import SimulationError
 
@@ -354,5 +356,5 @@ def test_step_interface_refuses_the_power_split_clearly():
         def step(self, s):
             return Commands(0.0, 0.0, 0.0)
 
-    with pytest.raises(SimulationError, match="cannot be driven through the step interface"):
+    with pytest.raises(SimulationError, match="'power_split' takes no command 'ratio'"):
         hevsim.simulate(VEHICLE, "udds", controller=Nothing())

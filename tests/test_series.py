@@ -235,7 +235,9 @@ def test_series_refuses_tables_it_does_not_use(tmp_path):
         hevsim.load_vehicle(path)
 
 
-def test_step_interface_refuses_the_series_hybrid_clearly():
+def test_step_interface_refuses_ivt_commands_on_the_series_hybrid_clearly():
+    """A user's controller drives the series hybrid through its own commands
+    (``tests/test_cosim_hybrids.py``); the IVT's are refused by name."""
     from hevsim.cosim import Commands
 
     class Nothing:
@@ -246,7 +248,7 @@ def test_step_interface_refuses_the_series_hybrid_clearly():
         def step(self, s):
             return Commands(0.0, 0.0, 0.0)
 
-    with pytest.raises(SimulationError, match="genset power"):
+    with pytest.raises(SimulationError, match="architecture 'series' takes no command 'ratio'"):
         hevsim.simulate(VEHICLE, "udds", controller=Nothing())
 
 

@@ -28,6 +28,25 @@ MOTOR_SENSORS = (
 #: the engine's sensors
 ENGINE_SENSORS = ("engine_speed_rad_s", "engine_full_load_n_m")
 
+#: the request slot (``layout.R_*``) each of the hybrids' commands is held in
+COMMAND_SLOTS = {
+    "engine_torque_n_m": L.R_ENGINE_TORQUE,
+    "engine_speed_target_rad_s": L.R_TARGET_SPEED,
+    "motor_torque_n_m": L.R_ISA_TORQUE,
+    "ring_torque_n_m": L.R_RING_TORQUE,
+    "k0": L.R_K0,
+    "gear": L.R_GEAR,
+    "lockup": L.R_LOCKUP,
+    "brake_torque_n_m": L.R_BRAKE_TORQUE,
+    "fuel_on": L.R_FUEL_ON,
+    "engine_on": L.R_ENGINE_ON,
+}
+
+
+def command_slots(*names: str) -> tuple[tuple[str, int], ...]:
+    """``ControlInterface.commands`` of the commands ``names``, in that order."""
+    return tuple((name, COMMAND_SLOTS[name]) for name in names)
+
 
 def battery_sensors(stepped) -> dict[str, float]:
     """SOC, terminal voltage and the terminal power limits [W] of the battery now."""

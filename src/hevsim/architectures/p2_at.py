@@ -90,6 +90,7 @@ from ..core import layout as L
 from ..core.assemble import template
 from ..core.interp import clip
 from ..core.jit import inline_kernel, kernel
+from . import hybrid_control as hc
 from .base import Architecture, ControlInterface, set_tolerances
 from .conventional_at import (
     ENVELOPE_SPEED_GRID_M_S,
@@ -105,15 +106,6 @@ from .conventional_at import pack_body_of as at_pack_body_of
 from .conventional_at import pack_supervisor_of as at_pack_supervisor_of
 from .conventional_at import tcu_bus as at_tcu_bus
 from .fuel import battery_summary, fuel_summary
-from .hybrid_control import (
-    BATTERY_SENSORS,
-    ENGINE_SENSORS,
-    MOTOR_SENSORS,
-    battery_sensors,
-    common_limits,
-    engine_sensors,
-    motor_sensors,
-)
 from .ivt_driveline import pack_driver_of, pack_engine_of
 from .p1_ivt import pack_battery_of, pack_hybrid_settings, pack_isa_of
 
@@ -482,17 +474,17 @@ def _sensors(stepped) -> dict[str, float]:
     on its own shaft, K0, the machine on the input shaft, the battery."""
     x, u = stepped.x, stepped.arrays.u
     values = at_sensors(stepped)
-    values.update(engine_sensors(stepped, float(x[L.X_ENGINE_SPEED])))
-    battery = battery_sensors(stepped)
+    values.update(hc.engine_sensors(stepped, float(x[L.X_ENGINE_SPEED])))
+    battery = hc.battery_sensors(stepped)
     values.update(battery)
-    values.update(motor_sensors(stepped, float(x[L.X_INPUT_SPEED]), 0.0, battery))
+    values.update(hc.motor_sensors(stepped, float(x[L.X_INPUT_SPEED]), 0.0, battery))
     values["k0_engagement"] = float(x[L.X_K0])
     values["k0_locked"] = 1.0 if u[L.U_CLUTCH_LOCKED] > 0.5 else 0.0
     return values
 
 
 def _limits(p) -> dict[str, tuple[float, float]]:
-    return at_limits(p) | common_limits(p) | {"k0": (0.0, 1.0)}
+    return at_limits(p) | hc.common_limits(p) | {"k0": (0.0, 1.0)}
 
 
 def _bus(r, x, p, tab) -> None:
@@ -506,22 +498,22 @@ def _bus(r, x, p, tab) -> None:
 #: a user's controller commands the engine, the machine, K0, the gear, the lock-up and the
 #: brakes; the engine starts when it slips K0 with the machine's torque and fuels it
 CONTROL = ControlInterface(
-    commands=(
-        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
-        ("motor_torque_n_m", L.R_ISA_TORQUE),
-        ("k0", L.R_K0),
-        ("gear", L.R_GEAR),
-        ("lockup", L.R_LOCKUP),
-        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
-        ("fuel_on", L.R_FUEL_ON),
-        ("engine_on", L.R_ENGINE_ON),
+    commands=hc.command_slots(
+        "engine_torque_n_m",
+        "motor_torque_n_m",
+        "k0",
+        "gear",
+        "lockup",
+        "brake_torque_n_m",
+        "fuel_on",
+        "engine_on",
     ),
     required=("engine_torque_n_m", "motor_torque_n_m", "gear", "brake_torque_n_m"),
-    sensors=ENGINE_SENSORS
+    sensors=hc.ENGINE_SENSORS
     + ("gear", "shifting", "turbine_speed_rad_s", "lockup_engagement")
     + ("k0_engagement", "k0_locked")
-    + MOTOR_SENSORS
-    + BATTERY_SENSORS,
+    + hc.MOTOR_SENSORS
+    + hc.BATTERY_SENSORS,
     defaults=(("k0", 1.0), ("lockup", 0.0), ("fuel_on", 1.0), ("engine_on", 1.0)),
     limits=_limits,
     read=_sensors,

@@ -103,18 +103,10 @@ from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
+from . import hybrid_control as hc
 from .base import Architecture, ControlInterface, set_tolerances
 from .bev import no_transmission_step
 from .fuel import battery_summary, fuel_summary
-from .hybrid_control import (
-    BATTERY_SENSORS,
-    ENGINE_SENSORS,
-    MOTOR_SENSORS,
-    battery_sensors,
-    common_limits,
-    engine_sensors,
-    motor_sensors,
-)
 from .ivt_driveline import engine_on_shaft, pack_driver_of, pack_engine_of
 from .p1_ivt import pack_battery_of
 
@@ -541,10 +533,10 @@ def _sensors(stepped) -> dict[str, float]:
     w_s = float(sun_speed(p, w_c, w_r))
     t_mg1 = float(x[L.X_MG1_TORQUE])
     p_mg1_w = t_mg1 * w_s + float(mg1_loss_power(p, tab, w_s, t_mg1))
-    values = engine_sensors(stepped, w_c)
-    battery = battery_sensors(stepped)
+    values = hc.engine_sensors(stepped, w_c)
+    battery = hc.battery_sensors(stepped)
     values.update(battery)
-    values.update(motor_sensors(stepped, float(p[P_MG2_RATIO]) * w_r, p_mg1_w, battery))
+    values.update(hc.motor_sensors(stepped, float(p[P_MG2_RATIO]) * w_r, p_mg1_w, battery))
     values["mg1_speed_rad_s"] = w_s
     values["mg1_torque_n_m"] = t_mg1
     return values
@@ -553,7 +545,7 @@ def _sensors(stepped) -> dict[str, float]:
 def _limits(p) -> dict[str, tuple[float, float]]:
     # the ring torque both machines can give at most: MG2 through its gear, MG1's reaction
     t_ring = float(p[P_MG2_RATIO] * p[L.P_ISA_MAX_TORQUE] + p[P_LEVER_B] * p[P_MG1_MAX_TORQUE])
-    limits = common_limits(p)
+    limits = hc.common_limits(p)
     del limits["motor_torque_n_m"]
     return limits | {
         "engine_speed_target_rad_s": (0.0, float(p[P_ENGINE_MAX_SPEED])),
@@ -561,27 +553,21 @@ def _limits(p) -> dict[str, tuple[float, float]]:
     }
 
 
+SPLIT_REQUIRED = (
+    "engine_torque_n_m",
+    "engine_speed_target_rad_s",
+    "ring_torque_n_m",
+    "brake_torque_n_m",
+)
 #: a user's controller commands the engine's torque and speed (MG1 holds the speed), the ring
 #: torque (MG2 gives it less MG1's reaction) and the brakes; what its SCU writes
 CONTROL = ControlInterface(
-    commands=(
-        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
-        ("engine_speed_target_rad_s", L.R_TARGET_SPEED),
-        ("ring_torque_n_m", L.R_RING_TORQUE),
-        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
-        ("fuel_on", L.R_FUEL_ON),
-        ("engine_on", L.R_ENGINE_ON),
-    ),
-    required=(
-        "engine_torque_n_m",
-        "engine_speed_target_rad_s",
-        "ring_torque_n_m",
-        "brake_torque_n_m",
-    ),
-    sensors=ENGINE_SENSORS
+    commands=hc.command_slots(*SPLIT_REQUIRED, "fuel_on", "engine_on"),
+    required=SPLIT_REQUIRED,
+    sensors=hc.ENGINE_SENSORS
     + ("mg1_speed_rad_s", "mg1_torque_n_m")
-    + MOTOR_SENSORS
-    + BATTERY_SENSORS,
+    + hc.MOTOR_SENSORS
+    + hc.BATTERY_SENSORS,
     defaults=(("fuel_on", 1.0), ("engine_on", 1.0)),
     limits=_limits,
     read=_sensors,

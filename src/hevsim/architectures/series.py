@@ -64,6 +64,7 @@ from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
 from ..units import J_PER_KWH, RAD_S_PER_RPM
+from . import hybrid_control as hc
 from .base import Architecture, ControlInterface, set_tolerances
 from .bev import (
     electric_drive,
@@ -77,15 +78,6 @@ from .bev import (
     regen_blend,
 )
 from .fuel import battery_summary, fuel_summary
-from .hybrid_control import (
-    BATTERY_SENSORS,
-    ENGINE_SENSORS,
-    MOTOR_SENSORS,
-    battery_sensors,
-    common_limits,
-    engine_sensors,
-    motor_sensors,
-)
 from .ivt_driveline import pack_engine_of
 
 #: the architecture's own parameter slots, after the generator's
@@ -472,38 +464,32 @@ def _sensors(stepped) -> dict[str, float]:
     the battery."""
     x, p, tab = stepped.x, stepped.run.p, stepped.run.tab
     w_m = float(p[L.P_FINAL_DRIVE_RATIO] * p[L.P_INV_WHEEL_RADIUS] * x[L.X_VEHICLE_SPEED])
-    values = engine_sensors(stepped, float(x[L.X_INPUT_SPEED]))
-    battery = battery_sensors(stepped)
+    values = hc.engine_sensors(stepped, float(x[L.X_INPUT_SPEED]))
+    battery = hc.battery_sensors(stepped)
     values.update(battery)
-    values.update(motor_sensors(stepped, w_m, float(generator_power_now(x, p, tab)), battery))
+    values.update(hc.motor_sensors(stepped, w_m, float(generator_power_now(x, p, tab)), battery))
     return values
 
 
 def _limits(p) -> dict[str, tuple[float, float]]:
-    return common_limits(p) | {"engine_speed_target_rad_s": (0.0, float(p[P_GS_MAX_SPEED]))}
+    return hc.common_limits(p) | {"engine_speed_target_rad_s": (0.0, float(p[P_GS_MAX_SPEED]))}
 
 
+SERIES_COMMANDS = (
+    "engine_on",
+    "fuel_on",
+    "engine_torque_n_m",
+    "engine_speed_target_rad_s",
+    "motor_torque_n_m",
+    "brake_torque_n_m",
+)
 #: a user's controller commands the genset (on/off, the engine's torque and fuel, the speed
 #: the generator holds), the traction motor's torque and the brakes; what its SCU writes
 CONTROL = ControlInterface(
-    commands=(
-        ("engine_on", L.R_ENGINE_ON),
-        ("fuel_on", L.R_FUEL_ON),
-        ("engine_torque_n_m", L.R_ENGINE_TORQUE),
-        ("engine_speed_target_rad_s", L.R_TARGET_SPEED),
-        ("motor_torque_n_m", L.R_ISA_TORQUE),
-        ("brake_torque_n_m", L.R_BRAKE_TORQUE),
-    ),
-    # the genset's on/off and fuel have no safe default: given at every tick
-    required=(
-        "engine_on",
-        "fuel_on",
-        "engine_torque_n_m",
-        "engine_speed_target_rad_s",
-        "motor_torque_n_m",
-        "brake_torque_n_m",
-    ),
-    sensors=ENGINE_SENSORS + MOTOR_SENSORS + BATTERY_SENSORS,
+    commands=hc.command_slots(*SERIES_COMMANDS),
+    # the genset's on/off and fuel have no safe default: all given at every tick
+    required=SERIES_COMMANDS,
+    sensors=hc.ENGINE_SENSORS + hc.MOTOR_SENSORS + hc.BATTERY_SENSORS,
     defaults=(),
     limits=_limits,
     read=_sensors,
