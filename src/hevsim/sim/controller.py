@@ -29,63 +29,63 @@ control; TCU: ratio range; BCU: brake range; MCU: ISA envelope and battery limit
 
 Signals (SI units, in the names):
 
-========================  ========  ===========================================================
-sensor                    unit      meaning
-========================  ========  ===========================================================
-time_s                    s         simulation time of the tick
-accelerator_pedal         -         driver's accelerator 0..1 (Table 6 PID)
-brake_pedal               -         driver's brake 0..1
-vehicle_speed_m_s         m/s       vehicle speed
-engine_speed_rad_s        rad/s     engine (crankshaft) speed: the input shaft (IVT, automatic),
-                                    the engine shaft (P2), the carrier (power-split), the genset
-ratio                     -         IVT ratio R = w_out / w_in (0 geared neutral)
-clutch_engagement         -         clutch engagement 0..1
-grade_rad                 rad       road grade
-max_wheel_torque_n_m      N m       the wheel torque the full accelerator asks for at this speed
-wheel_torque_demand_n_m   N m       accelerator x max_wheel_torque_n_m
-brake_torque_demand_n_m   N m       brake pedal x the maximum brake torque
-engine_full_load_n_m      N m       the engine's full-load torque at this speed
-soc                       -         battery state of charge (NaN without a battery)
-battery_voltage_v         V         terminal voltage (NaN without a battery)
-isa_torque_n_m            N m       ISA torque now (0 without an ISA)
-isa_torque_min_n_m        N m       most generating torque the ISA and battery allow now
-isa_torque_max_n_m        N m       most motoring torque the ISA and battery allow now
-gear                      -         engaged gear of a stepped gearbox (the old one while shifting)
-shifting                  -         1 while the gearbox runs a shift, 0 in gear
-turbine_speed_rad_s       rad/s     gearbox input speed (converter turbine, or the clutch's)
-lockup_engagement         -         lock-up clutch engagement 0..1 (DCT, AMT: launch clutch)
-motor_speed_rad_s         rad/s     traction machine speed (bev, series; P2 machine; MG2)
-motor_torque_n_m          N m       traction machine torque now (bev, series; P2 machine; MG2)
-motor_torque_min_n_m      N m       most generating torque the machine and battery allow now
-motor_torque_max_n_m      N m       most motoring torque the machine and battery allow now
-mg1_speed_rad_s           rad/s     MG1 (sun) speed of the power-split
-mg1_torque_n_m            N m       MG1 torque now (power-split)
-k0_engagement             -         K0 disconnect clutch engagement 0..1 (P2)
-k0_locked                 -         1 while K0 is locked (engine and machine shafts as one)
-battery_discharge_limit_w W         most power the battery gives now (terminal)
-battery_charge_limit_w    W         most power the battery takes now (terminal)
-========================  ========  ===========================================================
+==========================  ========  ===========================================================
+sensor                      unit      meaning
+==========================  ========  ===========================================================
+time_s                      s         simulation time of the tick
+accelerator_pedal           -         driver's accelerator 0..1 (Table 6 PID)
+brake_pedal                 -         driver's brake 0..1
+vehicle_speed_m_s           m/s       vehicle speed
+engine_speed_rad_s          rad/s     engine (crankshaft) speed: the input shaft (IVT, automatic),
+                                      the engine shaft (P2), the carrier (power-split), the genset
+ratio                       -         IVT ratio R = w_out / w_in (0 geared neutral)
+clutch_engagement           -         clutch engagement 0..1
+grade_rad                   rad       road grade
+max_wheel_torque_n_m        N m       the wheel torque the full accelerator asks for at this speed
+wheel_torque_demand_n_m     N m       accelerator x max_wheel_torque_n_m
+brake_torque_demand_n_m     N m       brake pedal x the maximum brake torque
+engine_full_load_n_m        N m       the engine's full-load torque at this speed
+soc                         -         battery state of charge (NaN without a battery)
+battery_voltage_v           V         terminal voltage (NaN without a battery)
+isa_torque_n_m              N m       ISA torque now (0 without an ISA)
+isa_torque_min_n_m          N m       most generating torque the ISA and battery allow now
+isa_torque_max_n_m          N m       most motoring torque the ISA and battery allow now
+gear                        -         engaged gear of a stepped gearbox (the old one while shifting)
+shifting                    -         1 while the gearbox runs a shift, 0 in gear
+turbine_speed_rad_s         rad/s     gearbox input speed (converter turbine, or the clutch's)
+lockup_engagement           -         lock-up clutch engagement 0..1 (DCT, AMT: launch clutch)
+motor_speed_rad_s           rad/s     traction machine speed (bev, series; P2 machine; MG2)
+motor_torque_n_m            N m       traction machine torque now (bev, series; P2 machine; MG2)
+motor_torque_min_n_m        N m       most generating torque the machine and battery allow now
+motor_torque_max_n_m        N m       most motoring torque the machine and battery allow now
+mg1_speed_rad_s             rad/s     MG1 (sun) speed of the power-split
+mg1_torque_n_m              N m       MG1 torque now (power-split)
+k0_engagement               -         K0 disconnect clutch engagement 0..1 (P2)
+k0_locked                   -         1 while K0 is locked (engine and machine shafts as one)
+battery_discharge_limit_w   W         most power the battery gives now (terminal)
+battery_charge_limit_w      W         most power the battery takes now (terminal)
+==========================  ========  ===========================================================
 
-========================  ========  ===========================================================
-command                   unit      meaning (range checked at every tick)
-========================  ========  ===========================================================
-engine_torque_n_m         N m       engine brake-torque request (ECU: to throttle, idle floor)
-ratio                     -         IVT ratio request, within the IVT's ratio range
-brake_torque_n_m          N m       friction brake torque at the wheels, 0..max
-isa_torque_n_m            N m       ISA torque request, within +-its maximum torque (0 default)
-clutch                    -         clutch engagement request 0..1 (1 default)
-fuel_on                   bool      False cuts fuel (True default)
-engine_on                 bool      False lets the engine stop (True default)
-gear                      -         gear wanted, a whole number 1..n (TCU: one shift at a time)
-lockup                    -         converter lock-up wanted 0..1 (0 default; a DCT's or AMT's
-                                    launch clutch is the TCU's own)
-motor_torque_n_m          N m       traction machine torque request, within +-its maximum torque
-engine_speed_target_rad_s rad/s     engine speed held by MG1 (power-split) or the generator
-                                    (series), 0..the engine's (genset's) maximum speed
-ring_torque_n_m           N m       torque at the power-split's ring: MG2 gives it less MG1's
-                                    reaction, within its envelope and the battery
-k0                        -         K0 engagement request 0..1 (P2; 1 default)
-========================  ========  ===========================================================
+==========================  ========  ===========================================================
+command                     unit      meaning (range checked at every tick)
+==========================  ========  ===========================================================
+engine_torque_n_m           N m       engine brake-torque request (ECU: to throttle, idle floor)
+ratio                       -         IVT ratio request, within the IVT's ratio range
+brake_torque_n_m            N m       friction brake torque at the wheels, 0..max
+isa_torque_n_m              N m       ISA torque request, within +-its maximum torque (0 default)
+clutch                      -         clutch engagement request 0..1 (1 default)
+fuel_on                     bool      False cuts fuel (True default)
+engine_on                   bool      False lets the engine stop (True default)
+gear                        -         gear wanted, a whole number 1..n (TCU: one shift at a time)
+lockup                      -         converter lock-up wanted 0..1 (0 default; a DCT's or AMT's
+                                      launch clutch is the TCU's own)
+motor_torque_n_m            N m       traction machine torque request, within +-its maximum torque
+engine_speed_target_rad_s   rad/s     engine speed held by MG1 (power-split) or the generator
+                                      (series), 0..the engine's (genset's) maximum speed
+ring_torque_n_m             N m       torque at the power-split's ring: MG2 gives it less MG1's
+                                      reaction, within its envelope and the battery
+k0                          -         K0 engagement request 0..1 (P2; 1 default)
+==========================  ========  ===========================================================
 """
 
 from __future__ import annotations
