@@ -134,7 +134,10 @@ class Mirror:
                 out[name] = value > 0.5
                 continue
             lo, hi = limits[name]
-            if not lo <= value <= hi:  # the step interface refuses what its MCU would clip
+            # the step interface refuses what the MCU would clip: the P2's built-in SCU asks
+            # up to 855 N m of its 240 N m machine while it cranks through K0 (150 ticks on
+            # these 300 s), its MCU clips to the envelope; clipped here first, the same run
+            if not lo <= value <= hi:
                 self.clipped += 1
                 value = min(max(value, lo), hi)
             out[name] = value
