@@ -13,7 +13,11 @@ road-load tables, the same parameter array) and hands them to the compiled kerne
 * ``bev``: no freedom; the battery energy the cycle needs backwards;
 * ``series``: state SOC; control per step the genset's electrical power (off, or a point of its
   best-efficiency line); the traction motor's demand backwards as ``bev``'s. No cost for a
-  start and no minimum on/off time: a bound, which the forward strategy cannot reach.
+  start and no minimum on/off time: a bound, which the forward strategy cannot reach;
+* ``power_split``: state SOC; controls per step the engine mode (stopped, fuel cut or
+  fuelled) and operating point (speed within MG1's speed window, torque up to full load); the
+  lever's steady-state kinematics and torque balance give MG1's speed and torque, MG2 gives
+  the rest of the ring torque (:mod:`hevsim.controllers.optimal_split_kernels`).
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ from ..units import J_PER_KWH
 from ..vehicles import VehicleConfig, load_vehicle
 
 #: architectures the bound can grid
-SUPPORTED = ("p1_ivt", "conventional_ivt", "bev", "series")
+SUPPORTED = ("p1_ivt", "conventional_ivt", "bev", "series", "power_split")
 
 MODE_NAMES = {MODE_OFF: "off", MODE_FUELLED: "fuelled", MODE_FUEL_CUT: "fuel cut"}
 
@@ -242,6 +246,10 @@ def optimal(
     if arch == "bev":
         out = _bev_backward(
             the_vehicle, p, tab, t_u, v, v_mean, accel, sin_g, cos_g, dt, initial_soc
+        )
+    elif arch == "power_split":
+        out = _split_bound(
+            the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
         )
     elif arch == "series":
         out = _series_bound(
@@ -447,6 +455,83 @@ def _series_bound(
     summary["regenerated_kwh"] = float(-np.sum(np.minimum(p_motor, 0.0)) * dt / J_PER_KWH)
     summary["genset_starts"] = int(np.sum(np.diff(running.astype(int)) > 0) + int(running[0]))
     summary["infeasible_steps"] = int(np.sum(~np.any(np.isfinite(fuel), axis=1)))
+    return data, summary
+
+
+#: the power-split bound's engine grid: carrier speeds across MG1's window, torques to full load
+SPLIT_ENGINE_SPEEDS = 40
+SPLIT_ENGINE_TORQUES = 31
+
+
+def _battery_power_range(p, tab, lo, hi):
+    """The most the battery can discharge and charge [W] anywhere in the SOC window."""
+    from ..components.battery_kernels import battery_power_limits
+
+    limits = np.array([battery_power_limits(p, tab, s) for s in np.linspace(lo, hi, 21)])
+    return float(limits[:, 0].max()), float(limits[:, 1].max())
+
+
+def _split_bound(
+    vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
+):
+    """The power-split hybrid: per-step fuel tables over the machines' electrical power
+    (engine stopped, fuel cut, or fuelled on a speed x torque grid), then the SOC recursion."""
+    from ..controllers.optimal_split_kernels import (
+        D_ENGINE_SPEED,
+        D_ENGINE_TORQUE,
+        D_MG1_TORQUE,
+        D_MG2_TORQUE,
+        D_MODE,
+        N_DECISIONS,
+        split_step_fuel_tables,
+    )
+    from ..components.planetary_kernels import P_LEVER_A, P_LEVER_B, P_MG2_RATIO
+
+    p, tab = run.p, run.tab
+    bt = vehicle.battery
+    p_dis, p_chg = _battery_power_range(p, tab, bt.soc_min, bt.soc_max)
+    p_acc = p[L.P_ACCESSORY_ELEC_POWER]
+    dp_w = settings.power_step_w
+    n_neg = int(math.ceil((p_chg + p_acc) / dp_w)) + 1
+    n_p = n_neg + int(math.ceil(max(p_dis - p_acc, 0.0) / dp_w)) + 2
+    p0 = -n_neg * dp_w
+    n_steps = len(v_mean)
+    fuel = np.empty((n_steps, n_p))
+    dec = np.zeros((n_steps, n_p, N_DECISIONS))
+    effort = np.ones(n_steps)
+    cand = np.zeros((2, N_DECISIONS))
+    split_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, run.engine_map.max_speed_rad_s,
+                           SPLIT_ENGINE_SPEEDS, SPLIT_ENGINE_TORQUES, p0, 1.0 / dp_w, fuel, dec,
+                           effort, cand)  # fmt: skip
+    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+    )
+    rows = np.arange(n_steps)
+    d = dec[rows, node]
+    mode = d[:, D_MODE].astype(np.int64)
+    w_c = d[:, D_ENGINE_SPEED]
+    w_r = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v_mean
+    dt = settings.dt_s
+    data = {
+        "time_s": t_u,
+        "vehicle_speed_m_s": v,
+        "soc": soc,
+        "fuel_rate_kg_s": fuel_k,
+        "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, w_c),
+        "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, d[:, D_ENGINE_TORQUE]),
+        "engine_mode": mode.astype(float),
+        "mg1_speed_rad_s": p[P_LEVER_A] * w_c - p[P_LEVER_B] * w_r,
+        "mg1_torque_n_m": d[:, D_MG1_TORQUE],
+        "isa_torque_n_m": d[:, D_MG2_TORQUE],
+        "machine_speed_rad_s": p[P_MG2_RATIO] * w_r,
+        "isa_electrical_power_w": p_el,
+        "battery_power_w": p_batt,
+        "effort": effort,
+    }
+    summary: dict[str, Any] = dict(soc_info)
+    summary["fuel_kg"] = float(np.sum(fuel_k) * dt)
+    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * dt)
+    summary["infeasible_steps"] = int(np.sum(effort < 1.0))
     return data, summary
 
 
