@@ -23,8 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..components.engine_kernels import accessory_torque, fuelled_rate, full_load_torque
-from ..components.engine_kernels import motoring_torque
+from ..components.engine_kernels import (
+    accessory_torque,
+    fuelled_rate,
+    full_load_torque,
+    motoring_torque,
+)
 from ..components.isa_kernels import machine_envelope, machine_loss_power
 from ..components.planetary_kernels import (
     P_LEVER_A,
@@ -37,8 +41,13 @@ from ..components.planetary_kernels import (
 )
 from ..core import layout as L
 from ..core.jit import inline_kernel, kernel
-from .optimal_kernels import MODE_FUEL_CUT, MODE_FUELLED, MODE_OFF, row_any_finite
-from .optimal_kernels import wheel_output_torque
+from .optimal_kernels import (
+    MODE_FUEL_CUT,
+    MODE_FUELLED,
+    MODE_OFF,
+    row_any_finite,
+    wheel_output_torque,
+)
 
 INF = np.inf
 

@@ -476,6 +476,7 @@ def _split_bound(
 ):
     """The power-split hybrid: per-step fuel tables over the machines' electrical power
     (engine stopped, fuel cut, or fuelled on a speed x torque grid), then the SOC recursion."""
+    from ..components.planetary_kernels import P_LEVER_A, P_LEVER_B, P_MG2_RATIO
     from ..controllers.optimal_split_kernels import (
         D_ENGINE_SPEED,
         D_ENGINE_TORQUE,
@@ -485,7 +486,6 @@ def _split_bound(
         N_DECISIONS,
         split_step_fuel_tables,
     )
-    from ..components.planetary_kernels import P_LEVER_A, P_LEVER_B, P_MG2_RATIO
 
     p, tab = run.p, run.tab
     bt = vehicle.battery
