@@ -17,7 +17,12 @@ road-load tables, the same parameter array) and hands them to the compiled kerne
 * ``power_split``: state SOC; controls per step the engine mode (stopped, fuel cut or
   fuelled) and operating point (speed within MG1's speed window, torque up to full load); the
   lever's steady-state kinematics and torque balance give MG1's speed and torque, MG2 gives
-  the rest of the ring torque (:mod:`hevsim.controllers.optimal_split_kernels`).
+  the rest of the ring torque (:mod:`hevsim.controllers.optimal_split_kernels`);
+* ``p2_at``: state SOC; controls per step the gear (each gear whose shaft speed the machine,
+  and with the engine on, the engine allow), K0 open (electric) or closed (engine fuel-cut or
+  fuelled) and the engine/machine torque split; the converter taken locked (the bound
+  ignores converter slip), the gearbox's efficiency per gear and spin loss as the plant's
+  (:mod:`hevsim.controllers.optimal_p2_kernels`).
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ from ..units import J_PER_KWH
 from ..vehicles import VehicleConfig, load_vehicle
 
 #: architectures the bound can grid
-SUPPORTED = ("p1_ivt", "conventional_ivt", "bev", "series", "power_split")
+SUPPORTED = ("p1_ivt", "conventional_ivt", "bev", "series", "power_split", "p2_at")
 
 MODE_NAMES = {MODE_OFF: "off", MODE_FUELLED: "fuelled", MODE_FUEL_CUT: "fuel cut"}
 
@@ -249,6 +254,10 @@ def optimal(
         )
     elif arch == "power_split":
         out = _split_bound(
+            the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
+        )
+    elif arch == "p2_at":
+        out = _p2_bound(
             the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
         )
     elif arch == "series":
@@ -461,6 +470,8 @@ def _series_bound(
 #: the power-split bound's engine grid: carrier speeds across MG1's window, torques to full load
 SPLIT_ENGINE_SPEEDS = 40
 SPLIT_ENGINE_TORQUES = 31
+#: the P2 bound's engine torques from zero to full load (per gear)
+P2_ENGINE_TORQUES = 41
 
 
 def _battery_power_range(p, tab, lo, hi):
@@ -469,6 +480,70 @@ def _battery_power_range(p, tab, lo, hi):
 
     limits = np.array([battery_power_limits(p, tab, s) for s in np.linspace(lo, hi, 21)])
     return float(limits[:, 0].max()), float(limits[:, 1].max())
+
+
+def _electrical_tables(vehicle, p, tab, dp_w, n_steps, n_decisions):
+    """The per-step tables over the machines' electrical power (a grid through 0 W spanning
+    what the battery can take and give with the accessory's share) and their scratch."""
+    bt = vehicle.battery
+    p_dis, p_chg = _battery_power_range(p, tab, bt.soc_min, bt.soc_max)
+    p_acc = p[L.P_ACCESSORY_ELEC_POWER]
+    n_neg = int(math.ceil((p_chg + p_acc) / dp_w)) + 1
+    n_p = n_neg + int(math.ceil(max(p_dis - p_acc, 0.0) / dp_w)) + 2
+    fuel = np.empty((n_steps, n_p))
+    dec = np.zeros((n_steps, n_p, n_decisions))
+    return -n_neg * dp_w, fuel, dec, np.ones(n_steps), np.zeros((2, n_decisions))
+
+
+def _p2_bound(vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc):
+    """The P2 hybrid: per-step fuel tables over the machine's electrical power (gear, K0 open
+    or closed, engine fuel-cut or fuelled on a torque grid; converter locked), then the SOC
+    recursion."""
+    from ..controllers.optimal_p2_kernels import (
+        D_ENGINE_TORQUE,
+        D_GEAR,
+        D_MACHINE_TORQUE,
+        D_MODE,
+        D_SHAFT_SPEED,
+        N_DECISIONS,
+        p2_step_fuel_tables,
+    )
+
+    p, tab = run.p, run.tab
+    dp_w = settings.power_step_w
+    n_steps = len(v_mean)
+    p0, fuel, dec, effort, cand = _electrical_tables(vehicle, p, tab, dp_w, n_steps, N_DECISIONS)
+    p2_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, run.engine_map.max_speed_rad_s,
+                        run.isa_map.max_speed_rad_s, P2_ENGINE_TORQUES, p0, 1.0 / dp_w, fuel,
+                        dec, effort, cand)  # fmt: skip
+    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+    )
+    d = dec[np.arange(n_steps), node]
+    mode = d[:, D_MODE].astype(np.int64)
+    gear = d[:, D_GEAR]
+    dt = settings.dt_s
+    data = {
+        "time_s": t_u,
+        "vehicle_speed_m_s": v,
+        "soc": soc,
+        "fuel_rate_kg_s": fuel_k,
+        "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, d[:, D_SHAFT_SPEED]),
+        "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, d[:, D_ENGINE_TORQUE]),
+        "engine_mode": mode.astype(float),
+        "gear": gear,
+        "machine_speed_rad_s": d[:, D_SHAFT_SPEED],
+        "isa_torque_n_m": d[:, D_MACHINE_TORQUE],
+        "isa_electrical_power_w": p_el,
+        "battery_power_w": p_batt,
+        "effort": effort,
+    }
+    summary: dict[str, Any] = dict(soc_info)
+    summary["fuel_kg"] = float(np.sum(fuel_k) * dt)
+    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * dt)
+    summary["infeasible_steps"] = int(np.sum(effort < 1.0))
+    summary["gear_changes"] = int(np.sum(np.diff(gear[gear > 0]) != 0))
+    return data, summary
 
 
 def _split_bound(
@@ -488,18 +563,11 @@ def _split_bound(
     )
 
     p, tab = run.p, run.tab
-    bt = vehicle.battery
-    p_dis, p_chg = _battery_power_range(p, tab, bt.soc_min, bt.soc_max)
-    p_acc = p[L.P_ACCESSORY_ELEC_POWER]
     dp_w = settings.power_step_w
-    n_neg = int(math.ceil((p_chg + p_acc) / dp_w)) + 1
-    n_p = n_neg + int(math.ceil(max(p_dis - p_acc, 0.0) / dp_w)) + 2
-    p0 = -n_neg * dp_w
+    p0, fuel, dec, effort, cand = _electrical_tables(
+        vehicle, p, tab, dp_w, len(v_mean), N_DECISIONS
+    )
     n_steps = len(v_mean)
-    fuel = np.empty((n_steps, n_p))
-    dec = np.zeros((n_steps, n_p, N_DECISIONS))
-    effort = np.ones(n_steps)
-    cand = np.zeros((2, N_DECISIONS))
     split_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, run.engine_map.max_speed_rad_s,
                            SPLIT_ENGINE_SPEEDS, SPLIT_ENGINE_TORQUES, p0, 1.0 / dp_w, fuel, dec,
                            effort, cand)  # fmt: skip
