@@ -5,6 +5,7 @@ lower bound of the forward runs."""
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -218,3 +219,89 @@ def test_bev_backward_energy_beside_the_forward_run():
     assert sc.optimal.summary["regenerated_kwh"] == pytest.approx(
         result.summary["regenerated_kwh"], rel=0.05
     )
+
+
+# --- the power-split and P2 bounds (issue 14) -------------------------------------------------
+
+NEW_HYBRIDS = ("prius", "explorer_hev")
+
+
+@pytest.fixture(scope="module")
+def new_hybrid_runs():
+    """The power-split and the P2 hybrid forward (built-in strategies) on FTP-75 and HWFET."""
+    return {
+        (name, cycle): hevsim.simulate(name, cycle)
+        for name in NEW_HYBRIDS
+        for cycle in ("ftp75", "hwfet")
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cycle", ("ftp75", "hwfet"))
+@pytest.mark.parametrize("name", NEW_HYBRIDS)
+def test_new_hybrid_bound_below_forward(new_hybrid_runs, name, cycle):
+    """The bound lies below the forward run between the same SOCs, and its charge-sustaining
+    economy above the forward run's SOC-corrected economy."""
+    result = new_hybrid_runs[(name, cycle)]
+    sc = hevsim.score(result)
+    assert sc.quantity == "fuel_kg"
+    assert sc.excess > 0.0, sc.label
+    cs = optimal(name, cycle).summary
+    assert cs["infeasible_steps"] == 0
+    assert cs["fuel_economy_km_per_l"] > result.summary["fuel_economy_corrected_km_per_l"]
+
+
+def test_power_split_bound_is_charge_sustaining():
+    """Ends at the initial SOC to within one grid step; its trace adds up to the recursion's
+    optimum; every machine within its envelope and MG1 within its speed limit."""
+    vehicle = hevsim.load_vehicle("prius")
+    bound = optimal(vehicle, "ftp75")
+    s = bound.summary
+    assert 0.0 <= s["soc_final"] - s["soc_initial"] < 0.0005
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    assert np.all(np.abs(bound["mg1_speed_rad_s"]) <= maps_max_speed(vehicle.mg1) + 1e-6)
+    on = bound["engine_mode"] == 1
+    # the engine runs some of the time, and is stopped some of the time (electric drive)
+    assert 0 < np.sum(on) < len(on)
+    assert np.all(bound["engine_speed_rad_s"][~on & (bound["engine_mode"] == 0)] == 0.0)
+
+
+def maps_max_speed(machine):
+    from hevsim.components.maps import isa_map
+
+    return isa_map(machine).max_speed_rad_s
+
+
+def test_p2_bound_is_charge_sustaining():
+    """Ends at or above the initial SOC, above it by no more than the last stop regenerates
+    (free: the brakes would take it otherwise) and one grid step."""
+    bound = optimal("explorer_hev", "hwfet")
+    s = bound.summary
+    excess = s["soc_final"] - s["soc_initial"]
+    assert excess >= 0.0
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    v = bound["vehicle_speed_m_s"]
+    last_rise = int(np.nonzero(np.diff(v) > 0.0)[0][-1]) + 1
+    last_stop_gain = s["soc_final"] - float(np.min(bound["soc"][last_rise:]))
+    assert excess <= last_stop_gain + 0.0005
+    gear = bound["gear"]
+    assert set(np.unique(gear)) <= set(range(1, 11))
+
+
+@pytest.mark.parametrize("name", NEW_HYBRIDS)
+def test_new_hybrid_soc_grid_converges(name):
+    """Halving the SOC step moves the bound's fuel by < 0.5 % (issue 14 acceptance)."""
+    coarse = optimal(name, "ftp75", settings=OptimalSettings(soc_step=0.0005))
+    fine = optimal(name, "ftp75", settings=OptimalSettings(soc_step=0.00025))
+    assert abs(fine.summary["fuel_kg"] / coarse.summary["fuel_kg"] - 1.0) < 0.005
+
+
+@pytest.mark.parametrize("name", NEW_HYBRIDS)
+def test_hevsim_run_scores_the_new_hybrids(name):
+    from typer.testing import CliRunner
+
+    from hevsim import cli
+
+    out = CliRunner().invoke(cli.app, ["run", "--vehicle", name, "--cycle", "jp1015"])
+    assert out.exit_code == 0, out.output
+    assert re.search(r"within \d+\.\d % of optimal", out.stdout)
