@@ -98,6 +98,93 @@ def _deposit(fuel, dec, k, p0, inv_dp, pa, pb, fa, fb, w, ta, tb, shaft, mode):
 
 
 @kernel
+def deposit_segment(fuel, dec, k, p0, inv_dp, pa, pb, fa, fb, cand):
+    """Write the segment (pa, fa)-(pb, fb) of one candidate curve into the table nodes it
+    covers where it is below what is there (linear between the ends); the decisions are
+    interpolated between ``cand[0]`` (at ``pa``) and ``cand[1]`` (at ``pb``). A segment between
+    two nodes goes to the upper node at its lower fuel (more electrical power than it needs
+    is allowed: the brakes take the rest)."""
+    n_p = fuel.shape[1]
+    n_dec = dec.shape[2]
+    lo = 0
+    if pb < pa:
+        pa, pb, fa, fb = pb, pa, fb, fa
+        lo = 1
+    hi = 1 - lo
+    i0 = int(np.ceil((pa - p0) * inv_dp - 1e-9))
+    i1 = int(np.floor((pb - p0) * inv_dp + 1e-9))
+    point = False
+    if i1 < i0:
+        i1 = i0
+        point = True
+        if fb < fa:
+            fa = fb
+            lo = hi
+    if i0 < 0:
+        i0 = 0
+    if i1 > n_p - 1:
+        i1 = n_p - 1
+    span = pb - pa
+    for i in range(i0, i1 + 1):
+        pn = p0 + i / inv_dp
+        f = 0.0 if (span <= 1e-9 or point) else (pn - pa) / span
+        if f < 0.0:
+            f = 0.0
+        elif f > 1.0:
+            f = 1.0
+        value = fa + f * (fb - fa) if not point else fa
+        if value < fuel[k, i]:
+            fuel[k, i] = value
+            for c in range(n_dec):
+                if point:
+                    dec[k, i, c] = cand[lo, c]
+                else:
+                    dec[k, i, c] = cand[lo, c] + f * (cand[hi, c] - cand[lo, c])
+
+
+@kernel
+def non_increasing_in_power(fuel, dec, k, p0, inv_dp, p_hi):
+    """More electrical power than a candidate needs is allowed (the brakes take it) up to the
+    most any candidate draws: row ``k`` made non-increasing in power, inf above ``p_hi``."""
+    n_p = fuel.shape[1]
+    best = INF
+    for i in range(n_p):
+        if p0 + i / inv_dp > p_hi + 0.5 / inv_dp:
+            fuel[k, i] = INF
+        elif fuel[k, i] < best:
+            best = fuel[k, i]
+        elif best < INF:
+            fuel[k, i] = best
+            for c in range(dec.shape[2]):
+                dec[k, i, c] = dec[k, i - 1, c]
+
+
+@inline_kernel
+def clear_row(fuel, dec, k, mode_col):
+    """Row ``k`` of the tables to infeasible (its mode -1)."""
+    for i in range(fuel.shape[1]):
+        fuel[k, i] = INF
+        dec[k, i, mode_col] = -1.0
+
+
+@kernel
+def chain_point(fuel, dec, k, p0, inv_dp, cand, prev_ok, prev_p, prev_f, pe, f_e):
+    """One point (``cand[1]``, power ``pe``, fuel ``f_e``) of a candidate curve swept in
+    torque, joined to the previous one (``cand[0]``) when that was feasible; ``cand[0]``
+    becomes this point. Returns (its power, its fuel) for the next."""
+    n_dec = dec.shape[2]
+    if not prev_ok:
+        for c in range(n_dec):
+            cand[0, c] = cand[1, c]
+        prev_p = pe
+        prev_f = f_e
+    deposit_segment(fuel, dec, k, p0, inv_dp, prev_p, pe, prev_f, f_e, cand)
+    for c in range(n_dec):
+        cand[0, c] = cand[1, c]
+    return pe, f_e
+
+
+@kernel
 def step_fuel_tables(
     p, tab, v_mean, accel, sin_g, cos_g, w_grid, n_isa, has_isa, p0, inv_dp, fuel, dec, effort
 ):
@@ -123,9 +210,7 @@ def step_fuel_tables(
         scale = 1.0
         for _attempt in range(40):
             t_c_need = t_c_full * scale if t_c_full > 0.0 else t_c_full
-            for i in range(n_p):
-                fuel[k, i] = INF
-                dec[k, i, 3] = -1.0
+            clear_row(fuel, dec, k, 3)
             p_hi = -INF
             braking = t_c_need <= 0.0
             if braking and has_isa:
@@ -202,18 +287,7 @@ def step_fuel_tables(
             scale *= 0.95
         effort[k] = scale
         if has_isa:
-            # more electrical power than a candidate needs is allowed (the brakes take it) up
-            # to the most the ISA can draw: the table is non-increasing in P_el
-            run = INF
-            for i in range(n_p):
-                if p0 + i / inv_dp > p_hi + 0.5 / inv_dp:
-                    fuel[k, i] = INF
-                elif fuel[k, i] < run:
-                    run = fuel[k, i]
-                elif run < INF:
-                    fuel[k, i] = run
-                    for c in range(4):
-                        dec[k, i, c] = dec[k, i - 1, c]
+            non_increasing_in_power(fuel, dec, k, p0, inv_dp, p_hi)
 
 
 @kernel

@@ -35,10 +35,13 @@ from .optimal_kernels import (
     MODE_FUEL_CUT,
     MODE_FUELLED,
     MODE_OFF,
+    chain_point,
+    clear_row,
+    deposit_segment,
+    non_increasing_in_power,
     row_any_finite,
     wheel_output_torque,
 )
-from .optimal_split_kernels import deposit_segment, non_increasing_in_power
 
 INF = np.inf
 
@@ -98,9 +101,7 @@ def p2_step_fuel_tables(
         scale = 1.0
         for _attempt in range(40):
             t_out = t_out_full * scale if t_out_full > 0.0 else t_out_full
-            for i in range(n_p):
-                fuel[k, i] = INF
-                dec[k, i, D_MODE] = -1.0
+            clear_row(fuel, dec, k, D_MODE)
             p_hi = -INF
             for gear in range(1, n_gears + 1):
                 w = gear_ratio(p, tab, gear) * w_out
@@ -143,17 +144,9 @@ def p2_step_fuel_tables(
                     f_e = fuelled_rate(p, tab, w, t_e)
                     cand[1, D_ENGINE_TORQUE] = t_e
                     p_hi = max(p_hi, pe)
-                    if not prev_ok:
-                        for c in range(N_DECISIONS):
-                            cand[0, c] = cand[1, c]
-                        prev_p = pe
-                        prev_f = f_e
-                    deposit_segment(fuel, dec, k, p0, inv_dp, prev_p, pe, prev_f, f_e, cand)
-                    for c in range(N_DECISIONS):
-                        cand[0, c] = cand[1, c]
+                    prev_p, prev_f = chain_point(fuel, dec, k, p0, inv_dp, cand, prev_ok,
+                                                 prev_p, prev_f, pe, f_e)  # fmt: skip
                     prev_ok = True
-                    prev_p = pe
-                    prev_f = f_e
             if p_hi > -INF and row_any_finite(fuel, k):
                 break
             scale *= 0.95

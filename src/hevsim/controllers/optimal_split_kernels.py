@@ -45,6 +45,10 @@ from .optimal_kernels import (
     MODE_FUEL_CUT,
     MODE_FUELLED,
     MODE_OFF,
+    chain_point,
+    clear_row,
+    deposit_segment,
+    non_increasing_in_power,
     row_any_finite,
     wheel_output_torque,
 )
@@ -58,68 +62,6 @@ D_MG1_TORQUE = 2  # [N m]
 D_MG2_TORQUE = 3  # [N m]
 D_MODE = 4
 N_DECISIONS = 5
-
-
-@kernel
-def deposit_segment(fuel, dec, k, p0, inv_dp, pa, pb, fa, fb, cand):
-    """Write the segment (pa, fa)-(pb, fb) of one candidate curve into the table nodes it
-    covers where it is below what is there (linear between the ends); the decisions are
-    interpolated between ``cand[0]`` (at ``pa``) and ``cand[1]`` (at ``pb``). A segment between
-    two nodes goes to the upper node at its lower fuel (more electrical power than it needs
-    is allowed: the brakes take the rest)."""
-    n_p = fuel.shape[1]
-    n_dec = dec.shape[2]
-    lo = 0
-    if pb < pa:
-        pa, pb, fa, fb = pb, pa, fb, fa
-        lo = 1
-    hi = 1 - lo
-    i0 = int(np.ceil((pa - p0) * inv_dp - 1e-9))
-    i1 = int(np.floor((pb - p0) * inv_dp + 1e-9))
-    point = False
-    if i1 < i0:
-        i1 = i0
-        point = True
-        if fb < fa:
-            fa = fb
-            lo = hi
-    if i0 < 0:
-        i0 = 0
-    if i1 > n_p - 1:
-        i1 = n_p - 1
-    span = pb - pa
-    for i in range(i0, i1 + 1):
-        pn = p0 + i / inv_dp
-        f = 0.0 if (span <= 1e-9 or point) else (pn - pa) / span
-        if f < 0.0:
-            f = 0.0
-        elif f > 1.0:
-            f = 1.0
-        value = fa + f * (fb - fa) if not point else fa
-        if value < fuel[k, i]:
-            fuel[k, i] = value
-            for c in range(n_dec):
-                if point:
-                    dec[k, i, c] = cand[lo, c]
-                else:
-                    dec[k, i, c] = cand[lo, c] + f * (cand[hi, c] - cand[lo, c])
-
-
-@kernel
-def non_increasing_in_power(fuel, dec, k, p0, inv_dp, p_hi):
-    """More electrical power than a candidate needs is allowed (the brakes take it) up to the
-    most any candidate draws: row ``k`` made non-increasing in power, inf above ``p_hi``."""
-    n_p = fuel.shape[1]
-    best = INF
-    for i in range(n_p):
-        if p0 + i / inv_dp > p_hi + 0.5 / inv_dp:
-            fuel[k, i] = INF
-        elif fuel[k, i] < best:
-            best = fuel[k, i]
-        elif best < INF:
-            fuel[k, i] = best
-            for c in range(dec.shape[2]):
-                dec[k, i, c] = dec[k, i - 1, c]
 
 
 @inline_kernel
@@ -180,9 +122,7 @@ def split_step_fuel_tables(
         scale = 1.0
         for _attempt in range(40):
             t_ring = t_ring_full * scale if t_ring_full > 0.0 else t_ring_full
-            for i in range(n_p):
-                fuel[k, i] = INF
-                dec[k, i, D_MODE] = -1.0
+            clear_row(fuel, dec, k, D_MODE)
             p_hi = -INF
             # engine stopped: the one-way clutch holds the carrier, MG1 spins free
             pe = split_point(p, tab, 0.0, w_r, 0.0, t_ring, cand, 0)
@@ -223,17 +163,9 @@ def split_step_fuel_tables(
                     cand[1, D_ENGINE_TORQUE] = t_e
                     cand[1, D_MODE] = MODE_FUELLED
                     p_hi = max(p_hi, pe)
-                    if not prev_ok:
-                        for c in range(N_DECISIONS):
-                            cand[0, c] = cand[1, c]
-                        prev_p = pe
-                        prev_f = f_e
-                    deposit_segment(fuel, dec, k, p0, inv_dp, prev_p, pe, prev_f, f_e, cand)
-                    for c in range(N_DECISIONS):
-                        cand[0, c] = cand[1, c]
+                    prev_p, prev_f = chain_point(fuel, dec, k, p0, inv_dp, cand, prev_ok,
+                                                 prev_p, prev_f, pe, f_e)  # fmt: skip
                     prev_ok = True
-                    prev_p = pe
-                    prev_f = f_e
             if p_hi > -INF and row_any_finite(fuel, k):
                 break
             scale *= 0.95

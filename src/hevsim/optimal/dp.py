@@ -482,66 +482,71 @@ def _battery_power_range(p, tab, lo, hi):
     return float(limits[:, 0].max()), float(limits[:, 1].max())
 
 
-def _electrical_tables(vehicle, p, tab, dp_w, n_steps, n_decisions):
-    """The per-step tables over the machines' electrical power (a grid through 0 W spanning
-    what the battery can take and give with the accessory's share) and their scratch."""
+def _tabled_bound(vehicle, run, n_steps, n_decisions, fill, settings, initial_soc, final_soc):
+    """The bound of an architecture whose per-step fuel tables run over the machines'
+    electrical power: ``fill(p0, inv_dp, fuel, dec, effort, cand)`` fills them (a grid through
+    0 W spanning what the battery can take and give with the accessory's share), then the SOC
+    recursion. Returns the chosen decisions per step, the common trace and the summary."""
+    p, tab = run.p, run.tab
     bt = vehicle.battery
     p_dis, p_chg = _battery_power_range(p, tab, bt.soc_min, bt.soc_max)
     p_acc = p[L.P_ACCESSORY_ELEC_POWER]
+    dp_w = settings.power_step_w
     n_neg = int(math.ceil((p_chg + p_acc) / dp_w)) + 1
     n_p = n_neg + int(math.ceil(max(p_dis - p_acc, 0.0) / dp_w)) + 2
+    p0 = -n_neg * dp_w
     fuel = np.empty((n_steps, n_p))
     dec = np.zeros((n_steps, n_p, n_decisions))
-    return -n_neg * dp_w, fuel, dec, np.ones(n_steps), np.zeros((2, n_decisions))
+    effort = np.ones(n_steps)
+    fill(p0, 1.0 / dp_w, fuel, dec, effort, np.zeros((2, n_decisions)))
+    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+    )
+    trace = {
+        "soc": soc,
+        "fuel_rate_kg_s": fuel_k,
+        "isa_electrical_power_w": p_el,
+        "battery_power_w": p_batt,
+        "effort": effort,
+    }
+    summary: dict[str, Any] = dict(soc_info)
+    summary["fuel_kg"] = float(np.sum(fuel_k) * settings.dt_s)
+    summary["infeasible_steps"] = int(np.sum(effort < 1.0))
+    return dec[np.arange(n_steps), node], trace, summary
+
+
+def _engine_trace(mode, speed, torque, dt, summary):
+    """The engine's columns of a tabled bound's trace (zero where it is stopped)."""
+    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * dt)
+    return {
+        "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, speed),
+        "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, torque),
+        "engine_mode": mode.astype(float),
+    }
 
 
 def _p2_bound(vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc):
     """The P2 hybrid: per-step fuel tables over the machine's electrical power (gear, K0 open
     or closed, engine fuel-cut or fuelled on a torque grid; converter locked), then the SOC
     recursion."""
-    from ..controllers.optimal_p2_kernels import (
-        D_ENGINE_TORQUE,
-        D_GEAR,
-        D_MACHINE_TORQUE,
-        D_MODE,
-        D_SHAFT_SPEED,
-        N_DECISIONS,
-        p2_step_fuel_tables,
-    )
+    from ..controllers import optimal_p2_kernels as K
 
     p, tab = run.p, run.tab
-    dp_w = settings.power_step_w
-    n_steps = len(v_mean)
-    p0, fuel, dec, effort, cand = _electrical_tables(vehicle, p, tab, dp_w, n_steps, N_DECISIONS)
-    p2_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, run.engine_map.max_speed_rad_s,
-                        run.isa_map.max_speed_rad_s, P2_ENGINE_TORQUES, p0, 1.0 / dp_w, fuel,
-                        dec, effort, cand)  # fmt: skip
-    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
-        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+
+    def fill(p0, inv_dp, fuel, dec, effort, cand):
+        K.p2_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g,
+                              run.engine_map.max_speed_rad_s, run.isa_map.max_speed_rad_s,
+                              P2_ENGINE_TORQUES, p0, inv_dp, fuel, dec, effort, cand)  # fmt: skip
+
+    d, trace, summary = _tabled_bound(
+        vehicle, run, len(v_mean), K.N_DECISIONS, fill, settings, initial_soc, final_soc
     )
-    d = dec[np.arange(n_steps), node]
-    mode = d[:, D_MODE].astype(np.int64)
-    gear = d[:, D_GEAR]
-    dt = settings.dt_s
-    data = {
-        "time_s": t_u,
-        "vehicle_speed_m_s": v,
-        "soc": soc,
-        "fuel_rate_kg_s": fuel_k,
-        "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, d[:, D_SHAFT_SPEED]),
-        "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, d[:, D_ENGINE_TORQUE]),
-        "engine_mode": mode.astype(float),
-        "gear": gear,
-        "machine_speed_rad_s": d[:, D_SHAFT_SPEED],
-        "isa_torque_n_m": d[:, D_MACHINE_TORQUE],
-        "isa_electrical_power_w": p_el,
-        "battery_power_w": p_batt,
-        "effort": effort,
-    }
-    summary: dict[str, Any] = dict(soc_info)
-    summary["fuel_kg"] = float(np.sum(fuel_k) * dt)
-    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * dt)
-    summary["infeasible_steps"] = int(np.sum(effort < 1.0))
+    mode = d[:, K.D_MODE].astype(np.int64)
+    gear = d[:, K.D_GEAR]
+    w = d[:, K.D_SHAFT_SPEED]
+    data = {"time_s": t_u, "vehicle_speed_m_s": v, **trace}
+    data.update(_engine_trace(mode, w, d[:, K.D_ENGINE_TORQUE], settings.dt_s, summary))
+    data.update(gear=gear, machine_speed_rad_s=w, isa_torque_n_m=d[:, K.D_MACHINE_TORQUE])
     summary["gear_changes"] = int(np.sum(np.diff(gear[gear > 0]) != 0))
     return data, summary
 
@@ -552,54 +557,30 @@ def _split_bound(
     """The power-split hybrid: per-step fuel tables over the machines' electrical power
     (engine stopped, fuel cut, or fuelled on a speed x torque grid), then the SOC recursion."""
     from ..components.planetary_kernels import P_LEVER_A, P_LEVER_B, P_MG2_RATIO
-    from ..controllers.optimal_split_kernels import (
-        D_ENGINE_SPEED,
-        D_ENGINE_TORQUE,
-        D_MG1_TORQUE,
-        D_MG2_TORQUE,
-        D_MODE,
-        N_DECISIONS,
-        split_step_fuel_tables,
-    )
+    from ..controllers import optimal_split_kernels as K
 
     p, tab = run.p, run.tab
-    dp_w = settings.power_step_w
-    p0, fuel, dec, effort, cand = _electrical_tables(
-        vehicle, p, tab, dp_w, len(v_mean), N_DECISIONS
+
+    def fill(p0, inv_dp, fuel, dec, effort, cand):
+        K.split_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g,
+                                 run.engine_map.max_speed_rad_s, SPLIT_ENGINE_SPEEDS,
+                                 SPLIT_ENGINE_TORQUES, p0, inv_dp, fuel, dec, effort,
+                                 cand)  # fmt: skip
+
+    d, trace, summary = _tabled_bound(
+        vehicle, run, len(v_mean), K.N_DECISIONS, fill, settings, initial_soc, final_soc
     )
-    n_steps = len(v_mean)
-    split_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, run.engine_map.max_speed_rad_s,
-                           SPLIT_ENGINE_SPEEDS, SPLIT_ENGINE_TORQUES, p0, 1.0 / dp_w, fuel, dec,
-                           effort, cand)  # fmt: skip
-    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
-        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
-    )
-    rows = np.arange(n_steps)
-    d = dec[rows, node]
-    mode = d[:, D_MODE].astype(np.int64)
-    w_c = d[:, D_ENGINE_SPEED]
+    mode = d[:, K.D_MODE].astype(np.int64)
+    w_c = d[:, K.D_ENGINE_SPEED]
     w_r = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS] * v_mean
-    dt = settings.dt_s
-    data = {
-        "time_s": t_u,
-        "vehicle_speed_m_s": v,
-        "soc": soc,
-        "fuel_rate_kg_s": fuel_k,
-        "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, w_c),
-        "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, d[:, D_ENGINE_TORQUE]),
-        "engine_mode": mode.astype(float),
-        "mg1_speed_rad_s": p[P_LEVER_A] * w_c - p[P_LEVER_B] * w_r,
-        "mg1_torque_n_m": d[:, D_MG1_TORQUE],
-        "isa_torque_n_m": d[:, D_MG2_TORQUE],
-        "machine_speed_rad_s": p[P_MG2_RATIO] * w_r,
-        "isa_electrical_power_w": p_el,
-        "battery_power_w": p_batt,
-        "effort": effort,
-    }
-    summary: dict[str, Any] = dict(soc_info)
-    summary["fuel_kg"] = float(np.sum(fuel_k) * dt)
-    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * dt)
-    summary["infeasible_steps"] = int(np.sum(effort < 1.0))
+    data = {"time_s": t_u, "vehicle_speed_m_s": v, **trace}
+    data.update(_engine_trace(mode, w_c, d[:, K.D_ENGINE_TORQUE], settings.dt_s, summary))
+    data.update(
+        mg1_speed_rad_s=p[P_LEVER_A] * w_c - p[P_LEVER_B] * w_r,
+        mg1_torque_n_m=d[:, K.D_MG1_TORQUE],
+        isa_torque_n_m=d[:, K.D_MG2_TORQUE],
+        machine_speed_rad_s=p[P_MG2_RATIO] * w_r,
+    )
     return data, summary
 
 
