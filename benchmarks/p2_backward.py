@@ -26,6 +26,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 import hevsim  # noqa: E402
 from hevsim.components import maps  # noqa: E402
+from hevsim.components.battery_kernels import battery_power_limits  # noqa: E402
+from hevsim.components.isa_kernels import isa_limits  # noqa: E402
+from hevsim.core import layout as L  # noqa: E402
+from hevsim.core.interp import lookup1  # noqa: E402
 from hevsim.controllers.tables import uniform_interp2  # noqa: E402
 from hevsim.optimal.dp import _steps  # noqa: E402
 from hevsim.sim.config import SimulationConfig  # noqa: E402
@@ -33,18 +37,29 @@ from hevsim.sim.pack import pack  # noqa: E402
 from hevsim.units import km_per_l_to_mpg_us  # noqa: E402
 
 N_SPLIT = 16
-#: battery round trip taken as a constant efficiency each way (assumed, for the balance only)
-BATTERY_EFFICIENCY = 0.95
 
 
-def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float):
+def battery_chemical_power_w(p, tab, soc, p_terminal_w):
+    """The chemical power [W] behind terminal power ``p_terminal_w`` (> 0 discharging) of the
+    forward run's pack at ``soc``: its open-circuit voltage and internal resistances (a
+    constant 95 % each way, as this calculation had before, halved the forward pack's loss)."""
+    ocv = lookup1(tab, p, L.T_BATTERY_OCV, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    r_dis = lookup1(tab, p, L.T_BATTERY_R_DIS, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    r_chg = lookup1(tab, p, L.T_BATTERY_R_CHG, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    dis = np.maximum(p_terminal_w, 0.0)
+    chg = np.maximum(-p_terminal_w, 0.0)
+    i_dis = (ocv - np.sqrt(np.maximum(ocv * ocv - 4.0 * r_dis * dis, 0.0))) / (2.0 * r_dis)
+    i_chg = (-ocv + np.sqrt(ocv * ocv + 4.0 * r_chg * chg)) / (2.0 * r_chg)
+    return ocv * (i_dis - i_chg)
+
+
+def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float, details: dict | None = None):
     """(fuel [kg], net battery chemical energy [J], distance [m]) of the backward run at
-    equivalence factor ``s_factor``."""
+    equivalence factor ``s_factor``; ``details``, when given, receives the per-step arrays
+    (engine speed, torque and fuel rate, machine torque, input torque, gear, battery power)."""
     cycle = hevsim.load_cycle(cycle_name)
     run = pack(vehicle, cycle, SimulationConfig())
     p = run.p
-    from hevsim.core import layout as L
-
     em = maps.engine_map(vehicle.engine)
     im = maps.isa_map(vehicle.isa)
     gb = vehicle.gearbox
@@ -71,8 +86,13 @@ def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float):
         t_wheel * eta_fd * eta_g / (gb.final_drive_ratio * ratio),
     )
     t_in += gb.spin_loss_torque_n_m * (w > 1.0)
-    t_mot = np.interp(w, im.speed_grid_rad_s, im.max_torque_motoring_n_m)
-    t_gen = np.interp(w, im.speed_grid_rad_s, im.max_torque_generating_n_m)
+    # the machine's window within the battery's power limits at the starting SOC, as the
+    # forward SCU's (the machine's own 35 kW envelope alone let electric drive reach 223 N m
+    # at 1500 rpm where the 27 kW the pack gives allows 155 N m)
+    soc = vehicle.battery.initial_soc
+    p_dis, p_chg = battery_power_limits(p, run.tab, soc)
+    t_gen, t_mot = np.array([isa_limits(p, run.tab, wi, p_dis, p_chg) for wi in w]).T
+    t_gen = -t_gen
     lhv = em.fuel_lhv_j_kg
 
     def loss(wq, tq):
@@ -105,8 +125,13 @@ def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float):
     w_m = np.where(engine, w_e, w)
     fuel_rate = np.where(engine, fuel(w_e, best_te), 0.0)
     p_elec = np.where(moving, t_m * w_m + loss(w_m, t_m), 0.0) + p[L.P_ACCESSORY_ELEC_POWER]
-    chem = np.where(p_elec > 0.0, p_elec / BATTERY_EFFICIENCY, p_elec * BATTERY_EFFICIENCY)
+    chem = battery_chemical_power_w(p, run.tab, soc, p_elec)
     distance = float(np.sum(v))
+    if details is not None:
+        details.update(
+            engine=engine, w=w_m, t_e=np.where(engine, best_te, 0.0), fuel_rate=fuel_rate,
+            t_m=t_m, t_in=t_in, gear=gear, p_elec=p_elec, chem=chem, v=v,
+        )
     return float(np.sum(fuel_rate)), float(np.sum(chem)), distance
 
 

@@ -123,7 +123,7 @@ S_MAX = 6.0
 #: a switch between electric and hybrid drive needs this relative gain in equivalent fuel
 ECMS_HYSTERESIS = 0.15
 #: the engine runs (stays off) at least this long before it stops (starts) again [s]
-ENGINE_MIN_ON_S = 6.0
+ENGINE_MIN_ON_S = 2.0
 ENGINE_MIN_OFF_S = 2.0
 #: SOC hysteresis of idle stop: the engine that had to run stops this far above [-]
 SOC_STOP_MARGIN = 0.02
@@ -256,8 +256,14 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             ev_easy = t_in_dem <= EV_STOP_SHARE * t_m_max
             want = not (ev_wins and ev_easy) or timer < ENGINE_MIN_ON_S
         else:
-            want = not ev_ok or (
-                cost_hybrid < (1.0 - ECMS_HYSTERESIS) * cost_ev and timer >= ENGINE_MIN_OFF_S
+            # within the least off time only a demand beyond the machine's whole window (or a
+            # low SOC) restarts it: the dip while K0 opens made the driver's pedal ask above
+            # the electric share at once, and the engine was re-engaged within a tick or two
+            # of nearly every stop, each time for another least on time
+            must = t_in_dem > t_m_max or not may_stop
+            want = must or (
+                timer >= ENGINE_MIN_OFF_S
+                and (not ev_ok or cost_hybrid < (1.0 - ECMS_HYSTERESIS) * cost_ev)
             )
     elif phase == PHASE_ON:
         # the engine stops at rest, braking, or after a coast of ENGINE_COAST_STOP_S, once it
