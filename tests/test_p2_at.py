@@ -85,13 +85,26 @@ def test_ftp75_drives_electrically_at_low_speed_with_the_engine_stopped(ftp75):
 
 def test_ftp75_shifts_without_hunting(ftp75):
     """A 10-speed on the FTP's stop-and-go: every shift one gear, a bounded count per km
-    (measured 14), and hardly any shift reverses the one before within 3 s."""
+    (measured 15.5), and hardly any shift reverses the one before within 3 s."""
     s, d = ftp75.summary, ftp75.data
     gear = d["gear"]
     assert np.all(np.abs(np.diff(gear)) <= 1.0)
     assert gear.max() >= 8.0
     assert 4.0 < s["shifts_per_km"] < 18.0
     assert _reversals(gear, d["time_s"], 3.0) <= 0.05 * s["gear_shifts"]
+
+
+def test_ftp75_engine_is_not_kept_running_at_light_load(ftp75):
+    """The forward SCU against the backward calculation on the same maps
+    (``benchmarks/p2_backward.py``): the backward run fuels the engine only at 20 kW and above.
+    The forward engine had been fuelled 223 s below 5 kW on FTP-75 (7.7 % efficient), held on
+    by re-engagements within a tick of its stops, each for another least on time; measured
+    90 s since the least off time also holds them back."""
+    d = ftp75.data
+    dt_s = np.diff(d["time_s"], prepend=d["time_s"][0])
+    fuelled = d["fuel_rate_kg_s"] > 1e-6
+    power_w = d["engine_shaft_speed_rad_s"] * d["engine_torque_n_m"]
+    assert np.sum(dt_s[fuelled & (power_w < 5e3)]) < 150.0
 
 
 def test_ftp75_soc_corrected_economy_is_finite_and_charge_sustaining(ftp75):
