@@ -28,9 +28,9 @@ import hevsim  # noqa: E402
 from hevsim.components import maps  # noqa: E402
 from hevsim.components.battery_kernels import battery_power_limits  # noqa: E402
 from hevsim.components.isa_kernels import isa_limits  # noqa: E402
+from hevsim.controllers.tables import uniform_interp2  # noqa: E402
 from hevsim.core import layout as L  # noqa: E402
 from hevsim.core.interp import lookup1  # noqa: E402
-from hevsim.controllers.tables import uniform_interp2  # noqa: E402
 from hevsim.optimal.dp import _steps  # noqa: E402
 from hevsim.sim.config import SimulationConfig  # noqa: E402
 from hevsim.sim.pack import pack  # noqa: E402
