@@ -129,8 +129,16 @@ def backward_fuel_kg(vehicle, cycle_name: str, s_factor: float, details: dict | 
     distance = float(np.sum(v))
     if details is not None:
         details.update(
-            engine=engine, w=w_m, t_e=np.where(engine, best_te, 0.0), fuel_rate=fuel_rate,
-            t_m=t_m, t_in=t_in, gear=gear, p_elec=p_elec, chem=chem, v=v,
+            engine=engine,
+            w=w_m,
+            t_e=np.where(engine, best_te, 0.0),
+            fuel_rate=fuel_rate,
+            t_m=t_m,
+            t_in=t_in,
+            gear=gear,
+            p_elec=p_elec,
+            chem=chem,
+            v=v,
         )
     return float(np.sum(fuel_rate)), float(np.sum(chem)), distance
 
