@@ -120,7 +120,7 @@ def test_ftp75_soc_corrected_economy_is_finite_and_charge_sustaining(ftp75):
 def test_the_hybrid_beats_the_same_car_without_its_machine(ftp75, vehicle):
     """Same engine, converter, gearbox, schedule, body and test mass, no K0, machine or
     battery: the hybrid's SOC-corrected FTP-75 economy is at least 10 % better (measured
-    about 30 %)."""
+    37 %; 30 % before the fix of the engine restarts)."""
     conventional = simulate(without_machine(vehicle), "ftp75", NO_CORRECTION).summary
     hybrid = ftp75.summary["fuel_economy_corrected_km_per_l"]
     assert hybrid > 1.10 * conventional["fuel_economy_km_per_l"]
