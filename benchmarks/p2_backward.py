@@ -7,8 +7,9 @@ torques, the machine's window is within the pack's power limits, the pack's loss
 resistances', regeneration takes what the machine's window allows, and the equivalence factor
 ``s`` is found by bisection so that the battery ends where it started (charge sustaining, so no
 SOC correction is needed). A second column chooses the gear with the split at each step (ECMS
-over the gear, quasi-static: no hysteresis, shifts free), what the gear choice is worth at most. No dynamics, no start costs, no converter slip, no shift losses, no
-hysteresis: the difference to the forward figure is what the forward plant and its real-time
+over the gear, quasi-static: no hysteresis, shifts free), what the gear choice is worth at
+most. No dynamics, no start costs, no converter slip, no shift losses, no hysteresis: the
+difference to the forward figure is what the forward plant and its real-time
 controllers cost on the same maps.
 
 Run from the repository root::
