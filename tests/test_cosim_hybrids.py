@@ -150,7 +150,6 @@ class Mirror:
 def test_the_hybrids_offer_their_own_commands_and_sensors(vehicle):
     commands, own = HYBRIDS[vehicle]
     v = hevsim.load_vehicle(vehicle)
-    assert not v.architecture.step_interface_refused
     got_commands, sensors = plant_signals(v)
     assert got_commands == commands
     assert own <= set(sensors)

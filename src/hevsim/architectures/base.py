@@ -129,8 +129,6 @@ class Architecture:
     control : ControlInterface, optional
         the commands and sensors a user's controller gets; None: only its built-in
         controllers run it
-    step_interface_refused : str
-        why a user's controller (``hevsim.cosim``, the FMU) cannot drive it yet; empty when it can
     """
 
     name: str
@@ -149,7 +147,6 @@ class Architecture:
     fast_fidelity_refused: str = ""
     n_states: int = L.N_STATES
     control: ControlInterface | None = None
-    step_interface_refused: str = ""
 
     def pack(self, vehicle) -> Packing:
         """The vehicle's components packed in order (the run's settings come on top)."""

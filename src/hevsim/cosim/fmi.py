@@ -517,12 +517,6 @@ def export_plant_fmu(
             "declares no commands for a controller of one's own (Architecture.control); run it "
             "with its built-in controllers"
         )
-    if vehicle_cfg.architecture.step_interface_refused:
-        raise ConfigurationError(
-            f"the plant FMU cannot drive vehicle {vehicle_cfg.name!r} (architecture "
-            f"{vehicle_cfg.architecture_name!r}) yet: "
-            f"{vehicle_cfg.architecture.step_interface_refused}"
-        )
     builtin_cycle = isinstance(cycle, str) and canonical_name(cycle) is not None
     cycle_obj = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
     dt = config.communication_interval_s

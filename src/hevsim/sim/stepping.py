@@ -189,14 +189,7 @@ class SteppedRun:
 
 
 def check_steppable(run: PackedRun, who: str) -> None:
-    """Refuse an architecture that says why it cannot be driven from outside yet, or declares
-    no commands for a controller from outside."""
-    if run.architecture.step_interface_refused:
-        raise SimulationError(
-            f"{who}: architecture {run.architecture.name!r} cannot be driven through the step "
-            f"interface yet: {run.architecture.step_interface_refused} (use its built-in "
-            "controllers)"
-        )
+    """Refuse an architecture that declares no commands for a controller from outside."""
     if run.architecture.control is None:
         raise SimulationError(
             f"{who}: architecture {run.architecture.name!r} declares no commands for a "
