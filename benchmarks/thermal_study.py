@@ -50,7 +50,7 @@ CASES = (
     ("ftp75 warm", "ftp75", None, None, None),
 )
 WARM_C = 70.0  # engine "warm": the usual idle-stop enable and end of warm-up enrichment
-ENGINE_TEMP = re.compile(r"(coolant|engine|block|oil).*temp", re.IGNORECASE)
+ENGINE_TEMP = re.compile(r"^engine_temperature_c$")  # the lumped block, coolant and oil [°C]
 CLIMATE_POWER = re.compile(r"^climate_power_w$")  # the climate control's draw (AC, blower)
 HEATER_CORE = re.compile(r"^heater_core_heat_w$")  # the cabin's heat drawn from the coolant
 ENGINE_STOPPED_RAD_S = 10.0  # below this the engine is not turning (idle is about 70 rad/s)
@@ -60,11 +60,6 @@ AT_REST_M_S = 0.1
 def channel(data: dict, pattern: re.Pattern) -> str | None:
     """The first log channel whose name matches ``pattern``."""
     return next((k for k in data if pattern.search(k)), None)
-
-
-def temperature_c(data: dict, name: str):
-    values = data[name]
-    return values - 273.15 if name.endswith("_k") else values
 
 
 def case_figures(result) -> dict:
@@ -91,7 +86,7 @@ def case_figures(result) -> dict:
     row["accessory_w"] = float(result.audit["accessory_j"]) / float(s["duration_s"])
     name = channel(d, ENGINE_TEMP)
     if name is not None:
-        temp = temperature_c(d, name)
+        temp = d[name]
         warm = np.flatnonzero(temp >= WARM_C)
         row["engine_temp_channel"] = name
         row["time_to_warm_s"] = float(t[warm[0]]) if warm.size else float("inf")
@@ -133,7 +128,7 @@ def run_cases(vehicles: list[str], progress: bool = True) -> tuple[list[dict], l
         rows.append(row)
         name = row.get("engine_temp_channel")
         if name is not None:
-            traces[(vehicle, label)] = (result.data["time_s"], temperature_c(result.data, name))
+            traces[(vehicle, label)] = (result.data["time_s"], result.data[name])
     if not any("engine_temp_channel" in r for r in rows):
         notes.append(
             "no engine temperature channel in the log: the engine thermal model is not in this "

@@ -229,6 +229,134 @@ def test_a_drive_cycle_refuses_an_ambient_out_of_range():
         DriveCycle([0.0, 1.0], [0.0, 1.0], ambient_pressure_kpa=[100.0])
 
 
+def test_a_distance_column_keys_the_ambient_on_the_distance_driven():
+    text = _csv(
+        "time_s,speed_km_h,distance_km,temperature_c,pressure_kpa",
+        [
+            (0, 0, 12.0, 10, 100),  # an odometer: counted from the first row
+            (1, 0, 12.0, 11, 100),  # a stop: its last row holds
+            (2, 36, 12.01, 12, 99),
+            (3, 36, 12.02, 14, 98),
+            (4, 0, 12.02, 15, 98),  # stopped again: the last row of the stop
+            (5, 0, 12.02, 16, 97),
+        ],
+    )
+    cycle = parse_cycle_csv(text, "route.csv")
+    assert cycle.ambient_key == "distance"
+    assert_allclose(cycle.ambient_distance_m, [0.0, 10.0, 20.0])
+    assert_allclose(cycle.ambient_temperature_c, [11.0, 12.0, 16.0])
+    assert_allclose(cycle.ambient_pressure_kpa, [100.0, 99.0, 97.0])
+    # the time grid does not move a distance-keyed ambient
+    resampled = cycle.resampled(0.5)
+    assert resampled.ambient_key == "distance"
+    assert_allclose(resampled.ambient_temperature_c, cycle.ambient_temperature_c)
+    # without an ambient column a distance column is ignored, like any other
+    plain = parse_cycle_csv(_csv("time_s,speed_km_h,distance_ft", [(0, 0, 0), (1, 3, 4)]), "p.csv")
+    assert plain.ambient_key is None and plain.ambient_distance_m is None
+
+
+@pytest.mark.parametrize(
+    ("rows", "columns", "message"),
+    [
+        (
+            [(0, 0, 0, 20), (1, 5, 2, 20), (2, 5, 1, 20)],
+            "time_s,speed_km_h,distance_m,temperature_c",
+            "4: column 'distance_m': expected a distance >= 2 (the distance driven does not "
+            "decrease), got 1",
+        ),
+        (
+            [(0, 0, 0, 20), (1, 5, 0, 21)],
+            "time_s,speed_km_h,distance_m,temperature_c",
+            "3: column 'distance_m': expected the distance to grow along the file",
+        ),
+        (
+            [(0, 0, 0, 20), (1, 5, 1, 21)],
+            "time_s,speed_km_h,distance_ft,temperature_c",
+            "1: column 'distance_ft': expected a distance unit",
+        ),
+        (
+            [(0, 0, 0, 20), (1, 5, "far", 21)],
+            "time_s,speed_km_h,distance_m,temperature_c",
+            "3: column 'distance_m': expected a number, got 'far'",
+        ),
+    ],
+)
+def test_bad_distance_columns_name_the_file_line_and_column(rows, columns, message):
+    with pytest.raises(CycleFileError) as err:
+        parse_cycle_csv(_csv(columns, rows), "route.csv")
+    assert str(err.value).startswith("route.csv:")
+    assert message in str(err.value)
+
+
+def test_a_drive_cycle_refuses_a_bad_distance_key():
+    t, v = [0.0, 1.0, 2.0], [0.0, 1.0, 2.0]
+    with pytest.raises(ValueError, match="ambient_distance_m is given without an ambient"):
+        DriveCycle(t, v, ambient_distance_m=[0.0, 5.0])
+    with pytest.raises(ValueError, match=r"ambient_distance_m\[0\] = 1.0, expected 0 m"):
+        DriveCycle(t, v, ambient_distance_m=[1.0, 5.0], ambient_temperature_c=[0.0, 1.0])
+    with pytest.raises(ValueError, match=r"\[2\] = 5.0, expected a distance greater than 5 m"):
+        DriveCycle(t, v, ambient_distance_m=[0.0, 5.0, 5.0], ambient_temperature_c=[0, 1, 2])
+    with pytest.raises(
+        ValueError, match="ambient_pressure_kpa has 3 points, expected 2 .one per ambient_distance"
+    ):
+        DriveCycle(t, v, ambient_distance_m=[0.0, 5.0], ambient_pressure_kpa=[90, 91, 92])
+    with pytest.raises(ValueError, match="with_ambient needs temperature_c or pressure_kpa"):
+        DriveCycle(t, v).with_ambient(distance_m=[0.0, 1.0])
+
+
+def test_a_distance_keyed_ambient_follows_the_car_not_the_clock(tmp_path):
+    base = load_cycle("udds")
+    route_m = np.array([0.0, 2000.0, 6000.0, 12_000.0])
+    pressure_kpa = np.array([101.0, 95.0, 80.0, 80.0])  # up a pass, then on its plateau
+    temperature_c = np.array([20.0, 15.0, 5.0, 5.0])
+    cycle = base.with_ambient(
+        temperature_c=temperature_c, pressure_kpa=pressure_kpa, distance_m=route_m
+    )
+    run = pack(load_vehicle("baseline"), cycle, SimulationConfig())
+    assert run.p[L.P_AMBIENT_VARIES] == 2.0
+    res = _quiet(hevsim.simulate, "baseline", cycle)
+    df = res.to_dataframe()
+    # each interval's ambient is the route's at the distance the car had driven at its start
+    for channel, given in (("ambient_temperature_c", temperature_c),):
+        assert_allclose(df[channel], np.interp(df["distance_m"], route_m, given), atol=1e-6)
+    # keyed on time the same values would land elsewhere along the trace: not the same run
+    on_time = base.with_ambient(
+        temperature_c=np.interp(base.time_s, route_m / route_m[-1] * base.duration_s, temperature_c)
+    )
+    by_time = _quiet(hevsim.simulate, "baseline", on_time)
+    assert not np.allclose(
+        by_time.to_dataframe()["ambient_temperature_c"], df["ambient_temperature_c"]
+    )
+    # thin air on the plateau: less drag than at sea level over the same trace
+    flat = _quiet(hevsim.simulate, "baseline", base)
+    assert res.audit["aero_j"] < flat.audit["aero_j"]
+    shown = dict((label, value) for label, value, _ in res.summary_rows())
+    assert shown["ambient"] == (
+        "5 to 20 °C (cycle file, along distance), 80 to 101 kPa (cycle file, along distance)"
+    )
+    # saved and loaded: the cycle keeps its ambient and its key
+    loaded = hevsim.load_result(res.save(tmp_path / "pass.hevsim"))
+    assert loaded.cycle.ambient_key == "distance"
+    assert_allclose(loaded.cycle.ambient_distance_m, route_m)
+    assert_allclose(loaded.cycle.ambient_pressure_kpa, pressure_kpa)
+    assert dict((k, v) for k, v, _ in loaded.summary_rows())["ambient"] == shown["ambient"]
+
+
+def test_an_unevenly_spaced_distance_key_is_resampled_on_its_closest_spacing():
+    base = _launch_cycle(80.0)
+    route_m = np.array([0.0, 50.0, 75.0, 400.0])
+    cycle = base.with_ambient(temperature_c=[0.0, 10.0, 30.0, 30.0], distance_m=route_m)
+    run = pack(load_vehicle("baseline"), cycle, SimulationConfig())
+    assert_allclose(run.p[L.P_AMBIENT_INV_DX], 1.0 / 25.0)
+    res = _quiet(hevsim.simulate, "baseline", cycle)
+    df = res.to_dataframe()
+    assert_allclose(
+        df["ambient_temperature_c"],
+        np.interp(df["distance_m"], route_m, [0.0, 10.0, 30.0, 30.0]),
+        atol=1e-6,
+    )
+
+
 # --- battery temperature -------------------------------------------------------------------
 
 

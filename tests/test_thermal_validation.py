@@ -270,8 +270,8 @@ def _study():
 
 
 def test_the_thermal_study_reads_thermal_channels_by_name_when_the_log_has_them():
-    """benchmarks/thermal_study.py on a made-up SC03 log: a coolant temperature in kelvin that
-    reaches 70 °C at 200 s, a climate power channel, the engine stopped for 30 s at rest."""
+    """benchmarks/thermal_study.py on a made-up SC03 log: an engine temperature that reaches
+    70 °C at 200 s, a climate power channel, the engine stopped for 30 s at rest."""
     from types import SimpleNamespace
 
     from hevsim.cycles import builtin_cycle
@@ -284,7 +284,7 @@ def test_the_thermal_study_reads_thermal_channels_by_name_when_the_log_has_them(
         "time_s": t,
         "vehicle_speed_m_s": speed,
         "engine_speed_rad_s": engine,
-        "coolant_temperature_k": 273.15 + np.minimum(25.0 + 0.225 * t, 90.0),
+        "engine_temperature_c": np.minimum(25.0 + 0.225 * t, 90.0),
         "climate_power_w": np.full_like(t, 2500.0),
     }
     summary = {"fuel_economy_mpg_us": 20.0, "speed_error_peak_km_h": 1.0}
@@ -293,13 +293,13 @@ def test_the_thermal_study_reads_thermal_channels_by_name_when_the_log_has_them(
         summary=summary, data=data, audit={"accessory_j": 6e5}, cycle=builtin_cycle("sc03")
     )
     row = study.case_figures(result)
-    assert row["engine_temp_channel"] == "coolant_temperature_k"
+    assert row["engine_temp_channel"] == "engine_temperature_c"
     assert row["time_to_warm_s"] == 200.0  # 25 + 0.225 * 200 = 70 °C
     assert row["engine_temp_end_c"] == pytest.approx(90.0)
     assert row["climate_w"] == 2500.0 and row["accessory_w"] == 1000.0
     assert row["idle_stop_s"] == pytest.approx(30.0)
     assert row["km_per_l"] == 8.5 and not row["corrected"]
-    del data["coolant_temperature_k"], data["climate_power_w"]
+    del data["engine_temperature_c"], data["climate_power_w"]
     bare = study.case_figures(result)
     assert "time_to_warm_s" not in bare and "climate_w" not in bare
     assert "| - | 30 | 1000 | - |" in study.markdown([{"vehicle": "v", "case": "c"} | bare], [])

@@ -289,7 +289,7 @@ P_AIR_DENSITY_RATIO = 131  # air density at the start ambient over the reference
 P_FULL_LOAD_FACTOR = 132  # full-load torque factor at the start ambient [-]
 P_FULL_LOAD_PRESSURE_EXP = 133  # exponent of p / p_ref in the full-load factor [-]
 P_FULL_LOAD_TEMP_EXP = 134  # exponent of T_ref / T in the full-load factor [-]
-P_AMBIENT_VARIES = 135  # 1 when the cycle file gives a varying ambient (looked up per interval)
+P_AMBIENT_VARIES = 135  # 1: the cycle gives a varying ambient on time, 2: on distance; else 0
 P_BATT_THERMAL = 136  # 1 integrates the cell temperature (a start temperature was given)
 P_BATT_REF_TEMP_K = 137  # temperature the battery's tables hold at (resistance factor 1) [K]
 P_BATT_INV_HEAT_CAPACITY = 138  # 1 / (pack mass x specific heat) [K/J]
@@ -304,8 +304,12 @@ P_CABIN_HEATING_COP = 146  # electric heater's heat / electric power, 0 = heat f
 P_CABIN_BLOWER_W = 147  # blower power while the climate control is on [W]
 P_CABIN_ELECTRIC = 148  # 1 when the climate loads draw on the battery, 0 on the engine belt
 P_BATT_COLD_K = 149  # below this cell temperature a hybrid keeps its engine running [K]
+# the grid of a varying ambient's tables: first point and inverse spacing, on time [s] (the
+# cycle's grid) or on the distance driven [m] (P_AMBIENT_VARIES = 2)
+P_AMBIENT_X0 = 150
+P_AMBIENT_INV_DX = 151
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
-P_ARCH = 150
+P_ARCH = 152
 N_ARCH_PARAMS = 32  # raised from 16 for the DCT and AMT, the power-split and the P2 hybrid
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
@@ -351,8 +355,8 @@ T_GENSET_FUEL = 35  # [genset electrical power] best-efficiency line: fuel rate 
 # engine thermal (appended)
 T_ENGINE_COLD_FRICTION = 36  # [temperature] extra friction share (nu/nu_warm)^n - 1 [-]
 # ambient and battery thermal (appended)
-T_CYCLE_AMBIENT_TEMP = 37  # [time] ambient temperature from the cycle file [K]
-T_CYCLE_AMBIENT_PRESSURE = 38  # [time] ambient pressure from the cycle file [Pa]
+T_CYCLE_AMBIENT_TEMP = 37  # [time or distance] ambient temperature from the cycle file [K]
+T_CYCLE_AMBIENT_PRESSURE = 38  # [time or distance] ambient pressure from the cycle file [Pa]
 T_BATTERY_R_TEMP = 39  # [cell temperature] resistance over its value at the reference [-]
 N_TABLES = 40
 N_PARAMS = P_TABLES + 3 * N_TABLES

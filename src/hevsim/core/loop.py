@@ -276,6 +276,9 @@ def run_segment(
     use_rk4 = p[L.P_SOLVER] > 0.5 and p[L.P_SOLVER] < 1.5
     use_heun = p[L.P_SOLVER] > 1.5
     ambient_varies = p[L.P_AMBIENT_VARIES] > 0.5
+    ambient_by_distance = p[L.P_AMBIENT_VARIES] > 1.5
+    ambient_x0 = p[L.P_AMBIENT_X0]
+    ambient_inv_dx = p[L.P_AMBIENT_INV_DX]
     h_try = ls[LS_H_TRY]
     acc = ls[LS_ACC]
     brk = ls[LS_BRK]
@@ -304,8 +307,11 @@ def run_segment(
                 u[L.U_GRADE_SIN] = math.sin(grade)
                 u[L.U_GRADE_COS] = math.cos(grade)
             if ambient_varies:  # a cycle file's ambient; else the run's, held from the start
-                temp_k = lookup1(tab, p, L.T_CYCLE_AMBIENT_TEMP, t0c, inv_dtc, t)
-                pressure_pa = lookup1(tab, p, L.T_CYCLE_AMBIENT_PRESSURE, t0c, inv_dtc, t)
+                key = x[L.X_DISTANCE] if ambient_by_distance else t
+                temp_k = lookup1(tab, p, L.T_CYCLE_AMBIENT_TEMP, ambient_x0, ambient_inv_dx, key)
+                pressure_pa = lookup1(
+                    tab, p, L.T_CYCLE_AMBIENT_PRESSURE, ambient_x0, ambient_inv_dx, key
+                )
                 if temp_k != u[L.U_AMBIENT_TEMP_K] or pressure_pa != u[L.U_AMBIENT_PRESSURE_PA]:
                     set_ambient(u, p, temp_k, pressure_pa)
             v = x[L.X_VEHICLE_SPEED]

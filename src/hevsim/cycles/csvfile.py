@@ -21,6 +21,12 @@ The format, as a user writes it::
   ``pressure_kpa``, ``pressure_hpa``, ``pressure_mbar`` or ``pressure_pa`` (``ambient_`` before
   the name, or the unit in brackets, as for the others), 50 to 110 kPa. Either overrides the run's
   ambient (``SimulationConfig.ambient``) along the cycle, linear between points.
+* Distance, optional: ``distance_m``, ``distance_km`` or ``distance_mi`` (``distance [km]``).
+  When the file has one and an ambient column, the ambient is keyed on the distance driven
+  (counted from the first row) instead of time: it follows the car's position along the route,
+  also when the car falls behind the trace. The distance must not decrease; where it stands
+  still (the car stopped), the last row of the stop holds. Without an ambient column the
+  distance column is ignored, like any other.
 * Lines starting with ``#`` and blank lines are skipped anywhere in the file. The first comment
   above the header, if any, is the cycle's ``source``.
 
@@ -63,6 +69,8 @@ _TEMPERATURE_UNITS_C = {"c": 0.0, "°c": 0.0, "degc": 0.0, "celsius": 0.0, "k": 
 #: ambient pressure units: the factor to kPa
 _PRESSURE_UNITS_KPA = {"kpa": 1.0, "pa": 1e-3, "hpa": 0.1, "mbar": 0.1, "bar": 100.0}
 _TIME_UNITS = {None, "s"}
+#: distance units: the factor to metres
+_DISTANCE_UNITS_M = {"m": 1.0, "km": 1000.0, "mi": 1609.344, "mile": 1609.344, "miles": 1609.344}
 
 _TIME_NAMES = "time_s, t_s, time, t or 'time [s]'"
 _SPEED_NAMES = (
@@ -71,6 +79,7 @@ _SPEED_NAMES = (
 _GRADE_NAMES = "grade_rad, grade_percent, grade_pct, 'grade [%]' or 'grade [rad]'"
 _TEMPERATURE_NAMES = "temperature_c, temperature_k, 'temperature [°C]' or 'temperature [K]'"
 _PRESSURE_NAMES = "pressure_kpa, pressure_hpa, pressure_mbar, pressure_pa or 'pressure [kPa]'"
+_DISTANCE_NAMES = "distance_m, distance_km, distance_mi or 'distance [km]'"
 _EXAMPLE_HEADER = "'time_s,speed_km_h'"
 
 # A column name: a base word, then optionally a unit after '_' or ' ', or in [] or ().
@@ -85,6 +94,7 @@ _KINDS = {
     "grade": "grade",
     "temperature": "temperature",
     "pressure": "pressure",
+    "distance": "distance",
 }
 _AMBIENT_PREFIX = re.compile(r"^ambient[_ ]+")
 
@@ -134,8 +144,12 @@ def _find_columns(src: _Source, line: int, header: list[str], speed_unit: str | 
         elif kind == "speed":
             canonical = None if unit is None else normalise_speed_unit(unit)
             ok = unit is None or canonical is not None
-        elif kind in ("temperature", "pressure"):
-            units = _TEMPERATURE_UNITS_C if kind == "temperature" else _PRESSURE_UNITS_KPA
+        elif kind in ("temperature", "pressure", "distance"):
+            units = {
+                "temperature": _TEMPERATURE_UNITS_C,
+                "pressure": _PRESSURE_UNITS_KPA,
+                "distance": _DISTANCE_UNITS_M,
+            }[kind]
             canonical = None if unit is None else unit.replace(" ", "")
             ok = canonical in units
         else:
@@ -190,6 +204,16 @@ def _find_columns(src: _Source, line: int, header: list[str], speed_unit: str | 
                 + ("no unit" if unit is None else f"unit {unit!r}"),
             )
 
+    has_ambient = "temperature" in chosen or "pressure" in chosen
+    if has_ambient and "distance" in unknown and "distance" not in chosen:
+        column, unit = unknown["distance"]
+        raise src.error(
+            line,
+            f"column {column!r}: expected a distance unit ({_DISTANCE_NAMES}), got "
+            + ("no unit" if unit is None else f"unit {unit!r}"),
+        )
+    distance = chosen.get("distance") if has_ambient else None
+
     speed_index, header_unit = chosen["speed"]
     if speed_unit is not None:
         option = normalise_speed_unit(speed_unit)
@@ -213,7 +237,7 @@ def _find_columns(src: _Source, line: int, header: list[str], speed_unit: str | 
             f"({_SPEED_NAMES}) or the speed_unit argument ('m/s', 'km/h' or 'mph')",
         )
     grade = chosen.get("grade")
-    ambient = (chosen.get("temperature"), chosen.get("pressure"))
+    ambient = (chosen.get("temperature"), chosen.get("pressure"), distance)
     return chosen["time"][0], speed_index, header_unit, grade, ambient
 
 
@@ -265,7 +289,7 @@ def parse_cycle_csv(
     times: list[float] = []
     speeds: list[float] = []
     grades: list[float] = []
-    ambient_values: tuple[list[float], list[float]] = ([], [])
+    ambient_values: tuple[list[float], list[float], list[float]] = ([], [], [])
     raw: list[tuple[str, str, str]] = []  # the text of each row's time, speed and grade
     line_of: list[int] = []
 
@@ -333,7 +357,7 @@ def parse_cycle_csv(
             expected = f"a speed >= 0 {unit}"
         raise src.error(line_of[index], f"column {header[col]!r}: expected {expected}, got {got}")
 
-    temperature_c, pressure_kpa = _ambient_arrays(ambient, ambient_values)
+    temperature_c, pressure_kpa, distance_m = _ambient_arrays(ambient, ambient_values)
     problem = ambient_problem(temperature_c, pressure_kpa)
     if problem is not None:
         index, field, expected = problem
@@ -347,6 +371,12 @@ def parse_cycle_csv(
             line_of[index], f"column {header[column[0]]!r}: expected {expected}, got {got}"
         )
 
+    if distance_m is not None:
+        column = header[ambient[2][0]]
+        distance_m, temperature_c, pressure_kpa = _keyed_on_distance(
+            src, line_of, column, distance_m, temperature_c, pressure_kpa
+        )
+
     return DriveCycle(
         time_s=time_s,
         speed_m_s=speed_m_s,
@@ -355,12 +385,41 @@ def parse_cycle_csv(
         source=source if source is not None else (first_comment or label),
         ambient_temperature_c=temperature_c,
         ambient_pressure_kpa=pressure_kpa,
+        ambient_distance_m=distance_m,
     )
 
 
-def _ambient_arrays(ambient, values) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """The ambient columns in °C and kPa (``None`` where the file has none)."""
-    temperature, pressure = ambient
+def _keyed_on_distance(src: _Source, line_of, column: str, distance_m, temperature_c, pressure_kpa):
+    """The ambient columns keyed on the distance column: counted from the first row, one point
+    per distance (the last row of a stop), or an error naming the line where it goes back."""
+    back = np.flatnonzero(np.diff(distance_m) < 0.0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise src.error(
+            line_of[i],
+            f"column {column!r}: expected a distance >= {distance_m[i - 1]:g} (the distance "
+            f"driven does not decrease), got {distance_m[i]:g}",
+        )
+    start_m = float(distance_m[0])
+    distance_m = distance_m - start_m
+    last = np.append(np.diff(distance_m) > 0.0, True)  # the last row of each stop
+    if np.count_nonzero(last) < 2:
+        raise src.error(
+            line_of[-1],
+            f"column {column!r}: expected the distance to grow along the file (it keys the "
+            f"ambient columns), got {start_m:g} on every row",
+        )
+
+    def pick(arr):
+        return None if arr is None else arr[last]
+
+    return distance_m[last], pick(temperature_c), pick(pressure_kpa)
+
+
+def _ambient_arrays(ambient, values) -> tuple[np.ndarray | None, ...]:
+    """The ambient columns in °C and kPa, and their distance key in m (``None`` where the file
+    has none)."""
+    temperature, pressure, distance = ambient
     temperature_c = (
         None
         if temperature is None
@@ -371,7 +430,12 @@ def _ambient_arrays(ambient, values) -> tuple[np.ndarray | None, np.ndarray | No
         if pressure is None
         else np.array(values[1], dtype=np.float64) * _PRESSURE_UNITS_KPA[pressure[1]]
     )
-    return temperature_c, pressure_kpa
+    distance_m = (
+        None
+        if distance is None
+        else np.array(values[2], dtype=np.float64) * _DISTANCE_UNITS_M[distance[1]]
+    )
+    return temperature_c, pressure_kpa, distance_m
 
 
 def read_cycle_csv(

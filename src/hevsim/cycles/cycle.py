@@ -27,6 +27,23 @@ AMBIENT_PRESSURE_RANGE_KPA = (50.0, 110.0)
 """Ambient pressures [kPa] a run accepts: sea level 101.3, about 54 at 5000 m."""
 
 
+def distance_problem(distance_m: np.ndarray) -> tuple[int | None, str] | None:
+    """First thing wrong with an ambient's distance key, or ``None``: ``(index, expected)``
+    (index ``None`` when the key as a whole is at fault)."""
+    if distance_m.size < 2:
+        return None, f"at least two distance points, found {distance_m.size}"
+    bad = np.flatnonzero(~np.isfinite(distance_m))
+    if bad.size:
+        return int(bad[0]), "a finite distance in metres"
+    if distance_m[0] != 0.0:
+        return 0, "0 m: the distance is counted from the start of the run"
+    bad = np.flatnonzero(~(np.diff(distance_m) > 0.0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        return i, f"a distance greater than {distance_m[i - 1]:g} m (strictly increasing)"
+    return None
+
+
 def ambient_problem(
     temperature_c: np.ndarray | None, pressure_kpa: np.ndarray | None
 ) -> tuple[int, str, str] | None:
@@ -136,6 +153,13 @@ class DriveCycle:
         (``SimulationConfig.ambient``) holds. When given it overrides the run's.
     ambient_pressure_kpa : numpy.ndarray or None
         Ambient pressure [kPa] at each point, or ``None`` (the run's).
+    ambient_distance_m : numpy.ndarray or None
+        ``None`` (the default): the ambient arrays are given at the `time_s` points. Otherwise
+        the distance [m] driven, from 0 at the start, strictly increasing, at which each ambient
+        value holds: the ambient then follows the car's position along a route (a pass's
+        pressure, a valley's temperature) whether the car keeps to the trace or falls behind it,
+        and holds at the last value beyond the last point. The ambient arrays then have one
+        value per distance point.
 
     Notes
     -----
@@ -155,6 +179,7 @@ class DriveCycle:
     source: str = ""
     ambient_temperature_c: np.ndarray | None = None
     ambient_pressure_kpa: np.ndarray | None = None
+    ambient_distance_m: np.ndarray | None = None
     time_shift_s: float = dataclasses.field(default=0.0, init=False)
     """Time [s] subtracted from the given `time_s` so that the cycle starts at 0 s."""
 
@@ -172,11 +197,26 @@ class DriveCycle:
             else _as_trace_array(getattr(self, field), field, self.name)
             for field in ("ambient_temperature_c", "ambient_pressure_kpa")
         }
-        for field, arr in (("speed_m_s", speed_m_s), ("grade_rad", grade_rad), *ambient.items()):
+        for field, arr in (("speed_m_s", speed_m_s), ("grade_rad", grade_rad)):
             if arr is not None and arr.size != time_s.size:
                 raise ValueError(
                     f"drive cycle {self.name!r}: {field} has {arr.size} points, "
                     f"expected {time_s.size} (one per time_s point)"
+                )
+        distance_m = self._ambient_distance(ambient)
+        key, n_key = (
+            ("time_s", time_s.size)
+            if distance_m is None
+            else (
+                "ambient_distance_m",
+                distance_m.size,
+            )
+        )
+        for field, arr in ambient.items():
+            if arr is not None and arr.size != n_key:
+                raise ValueError(
+                    f"drive cycle {self.name!r}: {field} has {arr.size} points, "
+                    f"expected {n_key} (one per {key} point)"
                 )
         problem = trace_problem(time_s, speed_m_s, grade_rad)
         if problem is not None:
@@ -199,6 +239,7 @@ class DriveCycle:
             )
         for field, arr in ambient.items():
             object.__setattr__(self, field, arr)
+        object.__setattr__(self, "ambient_distance_m", distance_m)
         if time_s[0] > 0.0:
             shift = float(time_s[0])
             time_s = time_s - shift
@@ -216,6 +257,72 @@ class DriveCycle:
         object.__setattr__(self, "time_s", time_s)
         object.__setattr__(self, "speed_m_s", speed_m_s)
         object.__setattr__(self, "grade_rad", grade_rad)
+
+    def _ambient_distance(self, ambient: dict) -> np.ndarray | None:
+        """The validated distance key of the ambient arrays, or ``None`` (keyed on time)."""
+        if self.ambient_distance_m is None:
+            return None
+        distance_m = _as_trace_array(self.ambient_distance_m, "ambient_distance_m", self.name)
+        if all(arr is None for arr in ambient.values()):
+            raise ValueError(
+                f"drive cycle {self.name!r}: ambient_distance_m is given without an ambient; "
+                "expected ambient_temperature_c or ambient_pressure_kpa along it"
+            )
+        problem = distance_problem(distance_m)
+        if problem is not None:
+            index, expected = problem
+            got = "" if index is None else f"[{index}] = {float(distance_m[index])!r}"
+            raise ValueError(
+                f"drive cycle {self.name!r}: ambient_distance_m{got}, expected {expected}"
+            )
+        return distance_m
+
+    @property
+    def ambient_key(self) -> str | None:
+        """What the ambient arrays are keyed on: ``"time"``, ``"distance"``, or ``None`` when the
+        cycle gives no ambient (the run's holds)."""
+        if self.ambient_temperature_c is None and self.ambient_pressure_kpa is None:
+            return None
+        return "time" if self.ambient_distance_m is None else "distance"
+
+    def with_ambient(
+        self,
+        *,
+        temperature_c=None,
+        pressure_kpa=None,
+        distance_m=None,
+    ) -> DriveCycle:
+        """This trace with an ambient along it (replacing any it had).
+
+        Parameters
+        ----------
+        temperature_c, pressure_kpa : array_like, optional
+            Ambient temperature [°C] and pressure [kPa]; at least one. Each has one value per
+            `time_s` point, or per `distance_m` point when that is given.
+        distance_m : array_like, optional
+            Distance driven [m], from 0, strictly increasing, that keys the ambient on the
+            car's position instead of time (see `ambient_distance_m`).
+
+        Returns
+        -------
+        DriveCycle
+            A new cycle; this one is unchanged.
+        """
+        if temperature_c is None and pressure_kpa is None:
+            raise ValueError(
+                f"drive cycle {self.name!r}: with_ambient needs temperature_c or pressure_kpa"
+            )
+        along = "along distance" if distance_m is not None else "along time"
+        return DriveCycle(
+            time_s=self.time_s,
+            speed_m_s=self.speed_m_s,
+            grade_rad=self.grade_rad,
+            name=self.name,
+            source="; ".join(filter(None, (self.source, f"ambient given {along}"))),
+            ambient_temperature_c=temperature_c,
+            ambient_pressure_kpa=pressure_kpa,
+            ambient_distance_m=distance_m,
+        )
 
     def __repr__(self) -> str:
         return (
@@ -356,12 +463,16 @@ class DriveCycle:
         def along(arr):
             return None if arr is None else np.interp(time_s, self.time_s, arr)
 
+        def ambient_along(arr):  # an ambient keyed on distance does not move with the time grid
+            return arr if self.ambient_distance_m is not None else along(arr)
+
         return DriveCycle(
             time_s=time_s,
             speed_m_s=np.interp(time_s, self.time_s, self.speed_m_s),
             grade_rad=along(self.grade_rad),
-            ambient_temperature_c=along(self.ambient_temperature_c),
-            ambient_pressure_kpa=along(self.ambient_pressure_kpa),
+            ambient_temperature_c=ambient_along(self.ambient_temperature_c),
+            ambient_pressure_kpa=ambient_along(self.ambient_pressure_kpa),
+            ambient_distance_m=self.ambient_distance_m,
             name=self.name,
             source="; ".join(filter(None, (self.source, f"resampled every {dt_s:g} s"))),
         )

@@ -500,13 +500,9 @@ def _plot_thermal(result: Result, path: Path) -> Path:
     fig = new_figure(10.0, 5.5)
     ax_t, ax_p = fig.subplots(2, 1, sharex=True, height_ratios=(2.0, 1.0))
     if "ambient_temperature_c" in d:  # a result saved before the ambient was logged has none
-        ax_t.plot(
-            t, d["ambient_temperature_c"], color="0.45", lw=1.0, ls="--", label="ambient"
-        )
+        ax_t.plot(t, d["ambient_temperature_c"], color="0.45", lw=1.0, ls="--", label="ambient")
     if "battery_temperature_c" in d:
-        ax_t.plot(
-            t, d["battery_temperature_c"], color="tab:red", lw=1.2, label="battery cells"
-        )
+        ax_t.plot(t, d["battery_temperature_c"], color="tab:red", lw=1.2, label="battery cells")
     ax_t.set_ylabel("temperature [°C]")
     ax_t.legend(loc="upper left", fontsize=8, ncols=2)
     ax_t.set_title(_title(result, "Temperatures and climate control"))

@@ -8,6 +8,7 @@ else crosses the boundary into the kernel.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
@@ -145,11 +146,12 @@ def _uniform_cycle(cycle: DriveCycle) -> tuple[np.ndarray, np.ndarray, float, fl
     (``{"temperature_c": ..., "pressure_kpa": ...}``, the ones it has)."""
     t = np.asarray(cycle.time_s, dtype=float)
     steps = np.diff(t)
+    by_distance = cycle.ambient_distance_m is not None
     columns = {
         "speed": cycle.speed_m_s,
         "grade": cycle.grade_rad,
-        "temperature_c": cycle.ambient_temperature_c,
-        "pressure_kpa": cycle.ambient_pressure_kpa,
+        "temperature_c": None if by_distance else cycle.ambient_temperature_c,
+        "pressure_kpa": None if by_distance else cycle.ambient_pressure_kpa,
     }
     if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
         t_u = t
@@ -164,6 +166,8 @@ def _uniform_cycle(cycle: DriveCycle) -> tuple[np.ndarray, np.ndarray, float, fl
     if grade is None:
         grade = np.zeros_like(speed)
     ambient = {k: np.ascontiguousarray(a) for k, a in on_grid.items() if a is not None}
+    if by_distance:
+        ambient = _uniform_distance_ambient(cycle)
     return (
         np.ascontiguousarray(speed),
         np.ascontiguousarray(grade),
@@ -173,14 +177,44 @@ def _uniform_cycle(cycle: DriveCycle) -> tuple[np.ndarray, np.ndarray, float, fl
     )
 
 
+#: the most points a distance-keyed ambient is resampled to (10 m steps over 1000 km)
+MAX_AMBIENT_DISTANCE_POINTS = 100_001
+
+
+def _uniform_distance_ambient(cycle: DriveCycle) -> dict:
+    """A distance-keyed ambient on a uniform distance grid: exact when its points are evenly
+    spaced, else resampled (linear) at its closest spacing, coarsened to at most
+    :data:`MAX_AMBIENT_DISTANCE_POINTS`; ``"distance_m"`` holds the grid's first point and
+    spacing."""
+    d = np.asarray(cycle.ambient_distance_m, dtype=float)
+    steps = np.diff(d)
+    given = {
+        "temperature_c": cycle.ambient_temperature_c,
+        "pressure_kpa": cycle.ambient_pressure_kpa,
+    }
+    if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
+        d_u = d
+        on_grid = {k: np.asarray(a, float) for k, a in given.items() if a is not None}
+    else:
+        step_m = max(float(steps.min()), d[-1] / (MAX_AMBIENT_DISTANCE_POINTS - 1))
+        n = int(math.ceil(d[-1] / step_m - 1e-9)) + 1
+        d_u = np.linspace(0.0, step_m * (n - 1), n)
+        on_grid = {k: np.interp(d_u, d, a) for k, a in given.items() if a is not None}
+    ambient = {k: np.ascontiguousarray(a) for k, a in on_grid.items()}
+    ambient["distance_m"] = (float(d_u[0]), float(d_u[1] - d_u[0]))
+    return ambient
+
+
 def pack_ambient(
     packing, vehicle: VehicleConfig, config: SimulationConfig, cycle_ambient: dict
 ) -> bool:
     """The ambient's and the cabin's slots of ``p`` (and the cycle's ambient tables, when they
     vary): the start ambient, its density ratio and full-load factor, the climate loads'
     parameters. A cycle's ambient column overrides the run's constant; returns True when the
-    ambient varies along the cycle (the loop then looks it up at each interval)."""
+    ambient varies along the cycle (the loop then looks it up at each interval, on time or,
+    when the cycle keys it so, on the distance driven)."""
     p = packing.p
+    distance_grid = cycle_ambient.get("distance_m")
     temp_k = np.full(2, config.ambient.temperature_k)
     pressure_pa = np.full(2, config.ambient.pressure_pa)
     if "temperature_c" in cycle_ambient:
@@ -196,7 +230,15 @@ def pack_ambient(
         packing.tables[L.T_CYCLE_AMBIENT_PRESSURE] = (
             pressure_pa if pressure_pa.size == n else np.full(n, pressure_pa[0])
         )
-    p[L.P_AMBIENT_VARIES] = 1.0 if varies else 0.0
+    p[L.P_AMBIENT_VARIES] = 0.0
+    if varies:
+        p[L.P_AMBIENT_VARIES] = 1.0 if distance_grid is None else 2.0
+        if distance_grid is None:  # on the cycle's own time grid
+            p[L.P_AMBIENT_X0] = p[L.P_CYCLE_T0]
+            p[L.P_AMBIENT_INV_DX] = p[L.P_CYCLE_INV_DT]
+        else:
+            p[L.P_AMBIENT_X0] = distance_grid[0]
+            p[L.P_AMBIENT_INV_DX] = 1.0 / distance_grid[1]
     p[L.P_AMBIENT_TEMP_K] = float(temp_k[0])
     p[L.P_AMBIENT_PRESSURE_PA] = float(pressure_pa[0])
     p[L.P_AIR_DENSITY_RATIO] = air_density_ratio(p[L.P_AMBIENT_TEMP_K], p[L.P_AMBIENT_PRESSURE_PA])

@@ -16,7 +16,8 @@ A ZIP archive (deflate-compressed; any unzip tool opens it) with these members:
          "created_utc": "2025-01-01T12:00:00Z",
          "vehicle": {...},      # VehicleConfig.model_dump(mode="json"), the whole vehicle
          "config": {...},       # SimulationConfig.model_dump(mode="json")
-         "cycle": {"name": "ftp75", "source": "...", "points": 1875, "has_grade": false},
+         "cycle": {"name": "ftp75", "source": "...", "points": 1875, "has_grade": false,
+                   "ambient": [], "ambient_points": 0},
          "channels": [{"name": "time_s", "unit": "s", "description": "...",
                        "member": "data/time_s.npy"}, ...],
          "summary": {...}, "audit": {...}, "status": {...},   # name -> number
@@ -38,6 +39,11 @@ A ZIP archive (deflate-compressed; any unzip tool opens it) with these members:
     all of the same length; names carry the unit (``vehicle_speed_m_s``), ``unit`` repeats it.
 ``cycle/time_s.npy``, ``cycle/speed_m_s.npy`` and, on a graded cycle, ``cycle/grade_rad.npy``
     The drive cycle's points [s], [m/s], [rad].
+``cycle/ambient_temperature_c.npy``, ``cycle/ambient_pressure_kpa.npy``,
+``cycle/ambient_distance_m.npy``
+    The cycle's ambient, when it gives one (listed in the manifest's ``cycle.ambient``, each of
+    ``cycle.ambient_points`` values): [°C], [kPa], and the distance [m] it is keyed on when it
+    follows the car's position rather than time.
 
 Readers refuse (:class:`hevsim.errors.ResultFileError`, naming the file) anything that is not a
 ZIP archive, lacks the manifest or the format tag, was written by a newer format version, fails
@@ -188,6 +194,8 @@ def save_result(result, path: str | os.PathLike) -> Path:
             "source": cycle.source,
             "points": int(cycle.time_s.size),
             "has_grade": cycle.grade_rad is not None,
+            "ambient": [name for name, _ in _cycle_ambient(cycle)],
+            "ambient_points": _ambient_points(cycle),
         },
         "channels": listed,
         "summary": _encode_numbers(result.summary),
@@ -218,7 +226,26 @@ def save_result(result, path: str | os.PathLike) -> Path:
             zf.writestr("cycle/speed_m_s.npy", _npy_bytes(cycle.speed_m_s))
             if cycle.grade_rad is not None:
                 zf.writestr("cycle/grade_rad.npy", _npy_bytes(cycle.grade_rad))
+            for name, arr in _cycle_ambient(cycle):
+                zf.writestr(f"cycle/{name}.npy", _npy_bytes(arr))
     return target
+
+
+_AMBIENT_FIELDS = ("ambient_temperature_c", "ambient_pressure_kpa", "ambient_distance_m")
+
+
+def _cycle_ambient(cycle) -> list[tuple[str, np.ndarray]]:
+    """The cycle's ambient arrays a result file stores (none for most cycles)."""
+    return [
+        (name, getattr(cycle, name))
+        for name in _AMBIENT_FIELDS
+        if getattr(cycle, name, None) is not None
+    ]
+
+
+def _ambient_points(cycle) -> int:
+    arrays = _cycle_ambient(cycle)
+    return int(arrays[0][1].size) if arrays else 0
 
 
 def _stored_arrays(data, cycle, channels) -> list[tuple[str, np.ndarray]]:
@@ -227,6 +254,7 @@ def _stored_arrays(data, cycle, channels) -> list[tuple[str, np.ndarray]]:
     arrays += [("cycle/time_s.npy", cycle.time_s), ("cycle/speed_m_s.npy", cycle.speed_m_s)]
     if cycle.grade_rad is not None:
         arrays.append(("cycle/grade_rad.npy", cycle.grade_rad))
+    arrays += [(f"cycle/{name}.npy", arr) for name, arr in _cycle_ambient(cycle)]
     return arrays
 
 
@@ -409,9 +437,11 @@ def read_result_file(path: str | os.PathLike, channels: Sequence[Any]) -> dict[s
         time_s = _read_array(zf, "cycle/time_s.npy", p, points)
         speed = _read_array(zf, "cycle/speed_m_s.npy", p, points)
         grade = _read_array(zf, "cycle/grade_rad.npy", p, points) if cyc.get("has_grade") else None
+        ambient = _read_cycle_ambient(zf, cyc, p)
     cycle_arrays = [("cycle/time_s.npy", time_s), ("cycle/speed_m_s.npy", speed)]
     if grade is not None:
         cycle_arrays.append(("cycle/grade_rad.npy", grade))
+    cycle_arrays += [(f"cycle/{name}.npy", arr) for name, arr in ambient.items()]
     try:
         cycle = DriveCycle(
             time_s=time_s,
@@ -419,6 +449,7 @@ def read_result_file(path: str | os.PathLike, channels: Sequence[Any]) -> dict[s
             grade_rad=grade,
             name=str(cyc.get("name", "custom")),
             source=str(cyc.get("source", "")),
+            **ambient,
         )
     except ValueError as exc:
         raise ResultFileError(f"{p}: the stored drive cycle is not valid: {exc}") from exc
@@ -453,6 +484,17 @@ def read_result_file(path: str | os.PathLike, channels: Sequence[Any]) -> dict[s
             "file": str(p),
         },
     )
+
+
+def _read_cycle_ambient(zf: zipfile.ZipFile, cyc: dict, path: Path) -> dict[str, np.ndarray]:
+    """The cycle's ambient arrays (none in a file written before they were stored)."""
+    names = cyc.get("ambient", [])
+    if not isinstance(names, list) or not set(names) <= set(_AMBIENT_FIELDS):
+        raise ResultFileError(f"{path}: damaged result file, bad cycle ambient {names!r}")
+    if not names:
+        return {}
+    points = _manifest_length(cyc, "ambient_points", path)
+    return {name: _read_array(zf, f"cycle/{name}.npy", path, points) for name in names}
 
 
 def _member_size(zf: zipfile.ZipFile, name: str, path: Path) -> int:
