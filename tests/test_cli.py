@@ -80,6 +80,25 @@ def test_cycles_show_writes_png(runner, tmp_path):
     assert "duration_s" in result.stdout and "1180" in result.stdout
 
 
+def test_cycles_show_says_what_the_ambient_columns_give_and_their_key(runner, tmp_path):
+    route = tmp_path / "route.csv"
+    route.write_text(
+        "time_s,speed_km_h,distance_km,temperature_c,pressure_kpa\n"
+        "0,0,3.0,10,100\n1,36,3.01,12,95\n2,36,3.02,9,90\n"
+    )
+    result = invoke(runner, "cycles", "show", str(route))
+    assert result.exit_code == 0, result.output
+    assert (
+        "ambient: temperature 9 to 12 °C, pressure 90 to 100 kPa, along the distance driven "
+        "(0 to 0.02 km); it overrides the run's ambient"
+    ) in " ".join(result.stdout.split())
+    timed = tmp_path / "timed.csv"
+    timed.write_text("time_s,speed_km_h,temperature_c\n0,0,30\n1,5,31\n")
+    result = invoke(runner, "cycles", "show", str(timed))
+    assert "ambient: temperature 30 to 31 °C, along time" in result.stdout
+    assert "ambient" not in invoke(runner, "cycles", "show", "nedc").stdout
+
+
 def test_cycles_show_unknown(runner):
     result = invoke(runner, "cycles", "show", "nosuch_cycle")
     assert_clean_failure(result, "nosuch_cycle")

@@ -208,6 +208,8 @@ def cycles_show(
             f"note: the file's time starts at {cycle.time_shift_s:g} s; the cycle is shifted to "
             "start at 0 s and is simulated as shown"
         )
+    if cycle.ambient_key is not None:
+        console.print(escape(_cycle_ambient_line(cycle)))
     if plot is not None:
         from .reports.cycle_plot import plot_cycle
 
@@ -215,6 +217,22 @@ def cycles_show(
             console.print(f"wrote {plot_cycle(cycle, plot)}")
         except OSError as exc:
             _fail(exc)
+
+
+def _cycle_ambient_line(cycle) -> str:
+    """What a cycle's ambient columns give, and what they are keyed on."""
+    parts = []
+    for label, arr, unit in (
+        ("temperature", cycle.ambient_temperature_c, "°C"),
+        ("pressure", cycle.ambient_pressure_kpa, "kPa"),
+    ):
+        if arr is not None:
+            parts.append(f"{label} {min(arr):g} to {max(arr):g} {unit}")
+    if cycle.ambient_key == "distance":
+        along = f"along the distance driven (0 to {cycle.ambient_distance_m[-1] / 1000.0:g} km)"
+    else:
+        along = "along time"
+    return f"ambient: {', '.join(parts)}, {along}; it overrides the run's ambient"
 
 
 @vehicles_app.callback()
