@@ -11,7 +11,12 @@ What is run, per document, in its order:
   one are its documented output: if that output starts with ``error:`` the command must fail and
   print every line shown, and every documented ``wrote …`` line must be printed as shown;
 * fenced ``python`` blocks, executed in one Python process per document, so that a later block
-  sees what an earlier one defined (as a reader pasting them into one session would);
+  sees what an earlier one defined (as a reader pasting them into one session would). A fence
+  whose info string carries attributes after the language, as markdown-exec's do
+  (```` ```python exec="on" source="above" session="first" ````: the site build runs these,
+  ``mkdocs.yml``), is a python block like any other, so this test also proves the tutorials
+  run; a document's executed blocks share one markdown-exec ``session``, so that the build sees
+  the one namespace this test gives them (:func:`test_executed_blocks_share_one_session`);
 * a ``python`` or ``toml`` block whose first line is a comment naming a file (``# ctrl.py``,
   ``# bad.toml``) is that file's text: it is saved in the working folder, not executed (the
   document has the reader save it and build or run it). Other ``toml`` blocks are not read.
@@ -139,8 +144,16 @@ _CALIBRATE_PYMOO_INSTEAD = (
     "wall time); instead one generation of 4"
 )
 
+_SITE_INSTEAD = (
+    "long: the whole documentation site with every tutorial run (about 1.5 min on 2 cores), "
+    "which .ci/run builds after the tests; its tutorials' blocks are run by this test, and "
+    "tests/test_docs_site.py builds a small site with the same configuration, strict; instead "
+    "`mkdocs --version` shows the documented builder is installed"
+)
+
 #: commands documented as long: command (as shlex.join of its words) -> (reason, run instead)
 LONG: dict[str, tuple[str, list[str]]] = {
+    "mkdocs build --strict": (_SITE_INSTEAD, ["mkdocs --version"]),
     "hevsim paper --out out/paper": (
         "long: the paper's eight full-cycle runs and 42 figures (minutes on 2 cores); "
         "instead `hevsim paper --help` shows the command and its options exist",
@@ -205,6 +218,14 @@ SKIPPED: dict[tuple[str, str], str] = {
     ("docs/epa_validation.md", _EPA_COMMAND): _EPA_INSTEAD,
     ("docs/calibration.md", _CALIBRATE_STARTS): _CALIBRATE_STARTS_INSTEAD,
     ("docs/calibration.md", _CALIBRATE_PYMOO): _CALIBRATE_PYMOO_INSTEAD,
+    ("docs/index.md", "python3 -m venv .venv"): INSTALL,
+    ("docs/index.md", ". .venv/bin/activate"): INSTALL,
+    ("docs/index.md", "pip install ."): INSTALL,
+    ("docs/index.md", "pip install -e '.[test]'"): INSTALL,
+    ("docs/index.md", "pytest"): PYTEST,
+    ("docs/index.md", "hevsim paper --out out/paper"): LONG["hevsim paper --out out/paper"][0],
+    ("README.md", "pip install -e '.[docs]'"): INSTALL,
+    ("README.md", "mkdocs build --strict"): _SITE_INSTEAD,
     ("README.md", "python3 -m venv .venv"): INSTALL,
     ("README.md", ". .venv/bin/activate"): INSTALL,
     ("README.md", "pip install ."): INSTALL,
@@ -254,6 +275,12 @@ class Block:
     language: str
     line: int
     lines: list[str]
+    attributes: dict[str, str] = field(default_factory=dict)  # after the language: exec="on"
+
+    @property
+    def executed_at_build(self) -> bool:
+        """Whether markdown-exec runs this block when the site is built."""
+        return self.attributes.get("exec", "").lower() in {"on", "1", "true", "yes"}
 
     @property
     def text(self) -> str:
@@ -273,12 +300,14 @@ def read_blocks(document: str) -> list[Block]:
     """The fenced code blocks of ``document`` in order (shell, python and toml only)."""
     blocks: list[Block] = []
     current: Block | None = None
-    fence = re.compile(r"^\s*```\s*([\w+-]*)")
+    fence = re.compile(r"^\s*```\s*([\w+-]*)(.*)$")
     for number, raw in enumerate((ROOT / document).read_text(encoding="utf-8").splitlines(), 1):
         if current is None:
             m = fence.match(raw)
             if m:
-                current = Block(document, m.group(1).lower(), number + 1, [])
+                current = Block(
+                    document, m.group(1).lower(), number + 1, [], fence_attributes(m.group(2))
+                )
         elif raw.strip().startswith("```"):
             if current.language in SHELL_LANGUAGES | PYTHON_LANGUAGES | FILE_LANGUAGES:
                 blocks.append(current)
@@ -289,6 +318,11 @@ def read_blocks(document: str) -> list[Block]:
         f"{document}: a code block opened at line {current.line - 1} is not closed"
     )
     return blocks
+
+
+def fence_attributes(info: str) -> dict[str, str]:
+    """The ``key="value"`` attributes of a fence's info string after its language."""
+    return {k: v for k, v in re.findall(r'([\w-]+)="([^"]*)"', info)}
 
 
 def shell_commands(block: Block) -> list[Command]:
@@ -560,6 +594,25 @@ def test_the_skip_list_is_the_documents_own():
     )
 
 
+def test_executed_blocks_share_one_session():
+    """A document's markdown-exec blocks are python, in one session, and none is a saved file.
+
+    The site build (markdown-exec) gives each ``session`` its own namespace and a block without
+    one a fresh namespace; this test runs a document's python blocks in one namespace. The two
+    agree only if a document's executed blocks all name the same session; a block this test
+    saves as a file (first line ``# name.py``) would be executed by the build instead.
+    """
+    for document in DOCUMENTS:
+        executed = [b for b in read_blocks(document) if b.executed_at_build]
+        where = [f"{document}:{b.line}" for b in executed]
+        assert all(b.language in PYTHON_LANGUAGES for b in executed), where
+        sessions = {b.attributes.get("session") for b in executed}
+        assert len(sessions) <= 1 and None not in sessions, (
+            f"{document}: executed blocks in sessions {sessions}: give them all one session"
+        )
+        assert not [b for b in executed if saved_file(b)], where
+
+
 def test_the_reader_rules():
     """Continuations, here-documents, console prompts and `&&` parts are read as bash would."""
     block = Block(
@@ -569,6 +622,13 @@ def test_the_reader_rules():
         ["$ hevsim run \\", "    --out a.csv", "wrote a.csv", "$ cat > f <<'EOF'", "a", "EOF"],
     )
     first, second = shell_commands(block)
+    fence = 'python exec="on" source="above" session="first" result="text"'
+    assert fence_attributes(fence.removeprefix("python")) == {
+        "exec": "on",
+        "source": "above",
+        "session": "first",
+        "result": "text",
+    }
     assert (first.line, first.text, first.output) == (
         10,
         "hevsim run  --out a.csv",
