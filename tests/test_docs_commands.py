@@ -213,25 +213,24 @@ LONG: dict[str, tuple[str, list[str]]] = {
     ),
 }
 
+#: the README's "Two commands", also on the site's front page (docs/index.md)
+_TWO_COMMANDS = {
+    "python3 -m venv .venv": INSTALL,
+    ". .venv/bin/activate": INSTALL,
+    "pip install .": INSTALL,
+    "pip install -e '.[test]'": INSTALL,
+    "pytest": PYTEST,
+    "hevsim paper --out out/paper": LONG["hevsim paper --out out/paper"][0],
+}
+
 #: every command of the documents not run as written, with its reason ("document" means where)
 SKIPPED: dict[tuple[str, str], str] = {
+    **{(d, c): r for d in ("README.md", "docs/index.md") for c, r in _TWO_COMMANDS.items()},
     ("docs/epa_validation.md", _EPA_COMMAND): _EPA_INSTEAD,
     ("docs/calibration.md", _CALIBRATE_STARTS): _CALIBRATE_STARTS_INSTEAD,
     ("docs/calibration.md", _CALIBRATE_PYMOO): _CALIBRATE_PYMOO_INSTEAD,
-    ("docs/index.md", "python3 -m venv .venv"): INSTALL,
-    ("docs/index.md", ". .venv/bin/activate"): INSTALL,
-    ("docs/index.md", "pip install ."): INSTALL,
-    ("docs/index.md", "pip install -e '.[test]'"): INSTALL,
-    ("docs/index.md", "pytest"): PYTEST,
-    ("docs/index.md", "hevsim paper --out out/paper"): LONG["hevsim paper --out out/paper"][0],
     ("README.md", "pip install -e '.[docs]'"): INSTALL,
     ("README.md", "mkdocs build --strict"): _SITE_INSTEAD,
-    ("README.md", "python3 -m venv .venv"): INSTALL,
-    ("README.md", ". .venv/bin/activate"): INSTALL,
-    ("README.md", "pip install ."): INSTALL,
-    ("README.md", "pip install -e '.[test]'"): INSTALL,
-    ("README.md", "pytest"): PYTEST,
-    ("README.md", "hevsim paper --out out/paper"): LONG["hevsim paper --out out/paper"][0],
     ("README.md", "hevsim sweep examples/battery_isa_sweep.toml --out out/sweep"): _SWEEP_INSTEAD,
     ("docs/sweeps.md", "hevsim sweep examples/battery_isa_sweep.toml --out out/battery_isa"): (
         _SWEEP_INSTEAD
