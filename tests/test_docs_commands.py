@@ -145,7 +145,7 @@ _CALIBRATE_PYMOO_INSTEAD = (
 )
 
 _SITE_INSTEAD = (
-    "long: the whole documentation site with every tutorial run (about 1.5 min on 2 cores), "
+    "long: the whole documentation site with every tutorial run (1.5-2.5 min on 2 cores), "
     "which .ci/run builds after the tests; its tutorials' blocks are run by this test, and "
     "tests/test_docs_site.py builds a small site with the same configuration, strict; instead "
     "`mkdocs --version` shows the documented builder is installed"
