@@ -50,7 +50,7 @@ def test_every_vehicle_table_has_a_class_and_a_row_per_field(table):
     text = parameter_table(table)
     body = text.splitlines()[2:]
     assert len(body) == len(cls.model_fields)
-    for line, name in zip(body, cls.model_fields):
+    for line, name in zip(body, cls.model_fields, strict=True):
         assert line.startswith(f"| `{name}` |")
         # every row has the header's number of cells (a | inside a description is escaped)
         assert line.replace("\\|", "").count("|") == 6
