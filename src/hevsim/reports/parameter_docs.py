@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from annotated_types import Ge, Gt, Le, Lt
 from pydantic.fields import FieldInfo
 
 from ..vehicles import VehicleConfig
@@ -121,14 +120,15 @@ def _bounds(field: FieldInfo) -> str:
     if typing.get_origin(field.annotation) is typing.Literal:
         return "one of " + ", ".join(repr(a) for a in typing.get_args(field.annotation))
     low = high = ""
+    # pydantic keeps Field(ge=..) as annotated-types constraints, each with its one attribute
     for m in field.metadata:
-        if isinstance(m, Ge):
+        if getattr(m, "ge", None) is not None:
             low = f"[{_number(m.ge)}"
-        elif isinstance(m, Gt):
+        elif getattr(m, "gt", None) is not None:
             low = f"({_number(m.gt)}"
-        elif isinstance(m, Le):
+        elif getattr(m, "le", None) is not None:
             high = f"{_number(m.le)}]"
-        elif isinstance(m, Lt):
+        elif getattr(m, "lt", None) is not None:
             high = f"{_number(m.lt)})"
     if not low and not high:
         return ""
