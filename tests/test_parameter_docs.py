@@ -9,6 +9,7 @@ import pytest
 from hevsim.components.battery import BatteryParams
 from hevsim.components.ivt import IvtParams
 from hevsim.reports.parameter_docs import (
+    citing_table,
     file_entries,
     parameter_rows,
     parameter_table,
@@ -93,3 +94,24 @@ def test_png_markdown_embeds_the_file(tmp_path):
     path = tmp_path / "x.png"
     path.write_bytes(b"\x89PNG\r\n")
     assert png_markdown(path, "fig") == "![fig](data:image/png;base64,iVBORw0K)"
+
+
+def test_citing_table_finds_every_table_5_key_of_the_hev():
+    text = citing_table("hev", "Table 5")
+    keys = [line.split("`")[1] for line in text.splitlines()[2:]]
+    # the paper's Table 5: six inertias and six time constants (engine and flywheel apart)
+    assert len(keys) == 12
+    assert "ivt.input_inertia_kg_m2" in keys and "battery.voltage_time_constant_s" in keys
+    line = next(x for x in text.splitlines() if "`body.wheel_inertia_kg_m2`" in x)
+    assert "| 0.5 |" in line
+
+
+def test_citing_table_matches_whole_citations_and_refuses_none():
+    assert "final_drive_ratio" in citing_table("hev", "Table 4")  # "Table 4." at the end
+    with pytest.raises(ValueError, match="no key of 'hev' cites 'Table 50'"):
+        citing_table("hev", "Table 50")
+
+
+def test_sphinx_roles_read_as_code():
+    rows = {r.name: r for r in parameter_rows(table_class("body"))}
+    assert "(see `hevsim.VehicleConfig.test_mass_kg`)" in rows["test_mass_kg"].description

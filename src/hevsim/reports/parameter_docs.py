@@ -27,6 +27,7 @@ from ..vehicles import VehicleConfig
 
 __all__ = [
     "ParameterRow",
+    "citing_table",
     "file_entries",
     "parameter_rows",
     "parameter_table",
@@ -66,6 +67,7 @@ _SUFFIX_UNITS = (
 )
 
 _BRACKET = re.compile(r"\[([^\[\]]{1,20})\]")
+_ROLE = re.compile(r":(?:attr|func|class|meth|mod|data):`")
 
 
 @dataclass(frozen=True)
@@ -150,7 +152,8 @@ def parameter_rows(cls) -> list[ParameterRow]:
     """The fields of a :class:`hevsim.params.Params` subclass, in declaration order."""
     rows = []
     for name, field in cls.model_fields.items():
-        description = " ".join((field.description or "").split())
+        # a Sphinx role (":attr:`x`") reads as plain code in Markdown
+        description = _ROLE.sub("`", " ".join((field.description or "").split()))
         rows.append(
             ParameterRow(
                 name=name,
@@ -281,6 +284,47 @@ def parameter_table(table: str, vehicle: str | None = None) -> str:
             value, comment = entries.get(r.name, ("", ""))
             cells += [value, comment]
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def citing_table(vehicle: str, citation: str) -> str:
+    """A Markdown table of every key of ``vehicle`` whose description cites ``citation``.
+
+    Parameters
+    ----------
+    vehicle : str
+        A packaged vehicle (``"hev"``) or a TOML path.
+    citation : str
+        What the descriptions cite, e.g. ``"Table 5"`` (matched as a whole: ``"Table 5"`` does
+        not match ``"Table 50"``).
+
+    Returns
+    -------
+    str
+        Markdown: key path, unit, the vehicle's value (as loaded, defaults included) and the
+        description, in the vehicle's table order.
+
+    Raises
+    ------
+    ValueError
+        If no key of the vehicle cites ``citation`` (a misspelt citation is not an empty table).
+    """
+    from ..vehicles import load_vehicle
+
+    loaded = load_vehicle(vehicle)
+    pattern = re.compile(rf"(?<![\w.]){re.escape(citation)}(?!\w|\.\d)")
+    lines = ["| key | unit | value | description |", "| --- | --- | --- | --- |"]
+    for table in VehicleConfig.model_fields:
+        params = getattr(loaded, table)
+        if not hasattr(type(params), "model_fields"):
+            continue
+        for r in parameter_rows(type(params)):
+            if pattern.search(r.description):
+                value = _number(getattr(params, r.name))
+                cells = [f"`{table}.{r.name}`", r.unit, value, r.description]
+                lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    if len(lines) == 2:
+        raise ValueError(f"no key of {vehicle!r} cites {citation!r}")
     return "\n".join(lines)
 
 
