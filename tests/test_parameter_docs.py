@@ -115,3 +115,10 @@ def test_citing_table_matches_whole_citations_and_refuses_none():
 def test_sphinx_roles_read_as_code():
     rows = {r.name: r for r in parameter_rows(table_class("body"))}
     assert "(see `hevsim.VehicleConfig.test_mass_kg`)" in rows["test_mass_kg"].description
+
+
+def test_brackets_in_a_description_are_not_read_as_a_reference_link():
+    # "[kg m2] [1]": a unit and a footnote, which Markdown would take for a reference link
+    text = parameter_table("torque_converter")
+    row = next(line for line in text.splitlines() if line.startswith("| `impeller_inertia"))
+    assert "\\[kg m2\\] \\[1\\]" in row

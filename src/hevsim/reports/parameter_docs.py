@@ -251,6 +251,12 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("*", "\\*")
 
 
+def _prose_cell(text: str) -> str:
+    """A description or comment: its brackets escaped too, so that ``[kg m2] [1]`` (a unit
+    and a footnote) is not read as a Markdown reference link."""
+    return _cell(text).replace("[", "\\[").replace("]", "\\]")
+
+
 def parameter_table(table: str, vehicle: str | None = None) -> str:
     """A Markdown table of vehicle-file table ``table``'s keys, generated from its class.
 
@@ -279,11 +285,12 @@ def parameter_table(table: str, vehicle: str | None = None) -> str:
             raise KeyError(f"{vehicle}.toml [{table}] has keys its class lacks: {sorted(unknown)}")
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for r in rows:
-        cells = [f"`{r.name}`", r.unit, r.default, r.bounds, r.description]
+        cells = [_cell(c) for c in (f"`{r.name}`", r.unit, r.default, r.bounds)]
+        cells.append(_prose_cell(r.description))
         if vehicle is not None:
             value, comment = entries.get(r.name, ("", ""))
-            cells += [value, comment]
-        lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+            cells += [_cell(value), _prose_cell(comment)]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -321,8 +328,8 @@ def citing_table(vehicle: str, citation: str) -> str:
         for r in parameter_rows(type(params)):
             if pattern.search(r.description):
                 value = _number(getattr(params, r.name))
-                cells = [f"`{table}.{r.name}`", r.unit, value, r.description]
-                lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+                cells = [_cell(c) for c in (f"`{table}.{r.name}`", r.unit, value)]
+                lines.append("| " + " | ".join([*cells, _prose_cell(r.description)]) + " |")
     if len(lines) == 2:
         raise ValueError(f"no key of {vehicle!r} cites {citation!r}")
     return "\n".join(lines)
