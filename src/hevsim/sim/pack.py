@@ -140,67 +140,68 @@ def run_compiled(run: PackedRun, arrays: RunArrays, x0=None, log_every=None):
     )
 
 
+def _on_uniform_grid(x: np.ndarray, columns: dict, resample) -> tuple[np.ndarray, dict]:
+    """``columns`` (name -> array on the points ``x``, or None) on a uniform grid: ``x``
+    itself when its points are evenly spaced, else ``resample(x)``, linear between points."""
+    steps = np.diff(x)
+    if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
+        x_u = x
+        on_grid = {k: np.asarray(a, float) for k, a in columns.items() if a is not None}
+    else:
+        x_u = resample(x)
+        on_grid = {k: np.interp(x_u, x, a) for k, a in columns.items() if a is not None}
+    return x_u, {k: np.ascontiguousarray(a) for k, a in on_grid.items()}
+
+
+def _time_grid(t: np.ndarray) -> np.ndarray:
+    """0.1 s steps from the cycle's first point to its last."""
+    dt = 0.1
+    t_u = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    return t_u[t_u <= t[-1] + 1e-9]
+
+
 def _uniform_cycle(cycle: DriveCycle) -> tuple[np.ndarray, np.ndarray, float, float, dict]:
     """The cycle's speed and grade on a uniform time grid (exact for a uniformly sampled
     cycle; otherwise resampled at 0.1 s, linear), and its ambient columns on the same grid
-    (``{"temperature_c": ..., "pressure_kpa": ...}``, the ones it has)."""
-    t = np.asarray(cycle.time_s, dtype=float)
-    steps = np.diff(t)
+    (``{"temperature_c": ..., "pressure_kpa": ...}``, the ones it has), or on their own
+    distance grid when the cycle keys them on distance (:func:`_uniform_distance_ambient`)."""
     by_distance = cycle.ambient_distance_m is not None
-    columns = {
-        "speed": cycle.speed_m_s,
-        "grade": cycle.grade_rad,
-        "temperature_c": None if by_distance else cycle.ambient_temperature_c,
-        "pressure_kpa": None if by_distance else cycle.ambient_pressure_kpa,
-    }
-    if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
-        t_u = t
-        on_grid = {k: None if a is None else np.asarray(a, float) for k, a in columns.items()}
-    else:
-        dt = 0.1
-        t_u = np.arange(t[0], t[-1] + 0.5 * dt, dt)
-        t_u = t_u[t_u <= t[-1] + 1e-9]
-        on_grid = {k: None if a is None else np.interp(t_u, t, a) for k, a in columns.items()}
-    speed = on_grid.pop("speed")
-    grade = on_grid.pop("grade")
+    columns = {"speed": cycle.speed_m_s, "grade": cycle.grade_rad}
+    if not by_distance:
+        columns["temperature_c"] = cycle.ambient_temperature_c
+        columns["pressure_kpa"] = cycle.ambient_pressure_kpa
+    t_u, ambient = _on_uniform_grid(np.asarray(cycle.time_s, dtype=float), columns, _time_grid)
+    speed = ambient.pop("speed")
+    grade = ambient.pop("grade", None)
     if grade is None:
         grade = np.zeros_like(speed)
-    ambient = {k: np.ascontiguousarray(a) for k, a in on_grid.items() if a is not None}
     if by_distance:
         ambient = _uniform_distance_ambient(cycle)
-    return (
-        np.ascontiguousarray(speed),
-        np.ascontiguousarray(grade),
-        float(t_u[0]),
-        float(1.0 / (t_u[1] - t_u[0])),
-        ambient,
-    )
+    return speed, grade, float(t_u[0]), float(1.0 / (t_u[1] - t_u[0])), ambient
 
 
 #: the most points a distance-keyed ambient is resampled to (10 m steps over 1000 km)
 MAX_AMBIENT_DISTANCE_POINTS = 100_001
 
 
+def _distance_grid(d: np.ndarray) -> np.ndarray:
+    """From 0 at the points' closest spacing, coarsened to at most
+    :data:`MAX_AMBIENT_DISTANCE_POINTS`, to (or just past) the last point."""
+    step_m = max(float(np.diff(d).min()), d[-1] / (MAX_AMBIENT_DISTANCE_POINTS - 1))
+    n = int(math.ceil(d[-1] / step_m - 1e-9)) + 1
+    return np.linspace(0.0, step_m * (n - 1), n)
+
+
 def _uniform_distance_ambient(cycle: DriveCycle) -> dict:
-    """A distance-keyed ambient on a uniform distance grid: exact when its points are evenly
-    spaced, else resampled (linear) at its closest spacing, coarsened to at most
-    :data:`MAX_AMBIENT_DISTANCE_POINTS`; ``"distance_m"`` holds the grid's first point and
+    """A distance-keyed ambient on a uniform distance grid (as given when its points are evenly
+    spaced, else :func:`_distance_grid`); ``"distance_m"`` holds the grid's first point and
     spacing."""
-    d = np.asarray(cycle.ambient_distance_m, dtype=float)
-    steps = np.diff(d)
     given = {
         "temperature_c": cycle.ambient_temperature_c,
         "pressure_kpa": cycle.ambient_pressure_kpa,
     }
-    if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-9):
-        d_u = d
-        on_grid = {k: np.asarray(a, float) for k, a in given.items() if a is not None}
-    else:
-        step_m = max(float(steps.min()), d[-1] / (MAX_AMBIENT_DISTANCE_POINTS - 1))
-        n = int(math.ceil(d[-1] / step_m - 1e-9)) + 1
-        d_u = np.linspace(0.0, step_m * (n - 1), n)
-        on_grid = {k: np.interp(d_u, d, a) for k, a in given.items() if a is not None}
-    ambient = {k: np.ascontiguousarray(a) for k, a in on_grid.items()}
+    d = np.asarray(cycle.ambient_distance_m, dtype=float)
+    d_u, ambient = _on_uniform_grid(d, given, _distance_grid)
     ambient["distance_m"] = (float(d_u[0]), float(d_u[1] - d_u[0]))
     return ambient
 
