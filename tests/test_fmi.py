@@ -473,3 +473,63 @@ def test_exported_fmu_passes_fmpy_validation(plant_fmu):
     from fmpy.validation import validate_fmu
 
     assert validate_fmu(str(plant_fmu)) == []
+
+
+# ------------------------------------------------------------------------------------------
+# pythonfmu's binary and the host's heap
+
+
+def _missing_references(module_name: str) -> int:
+    """How many references the module's globals lack: its module and every function defined
+    in it own one each; a count below theirs frees the dict while they still use it."""
+    import gc
+    import types
+
+    gc.collect()
+    namespace = sys.modules[module_name].__dict__
+    owned_by = types.FunctionType | types.ModuleType
+    owners = [r for r in gc.get_referrers(namespace) if isinstance(r, owned_by)]
+    return max(0, len(owners) - (sys.getrefcount(namespace) - 1))
+
+
+def test_instantiating_pythonfmu_fmus_leaves_their_modules_globals_owned(
+    tmp_path, plant_fmu, short_cycle, hev
+):
+    """pythonfmu 0.6.4-0.7.0's binary releases a reference to the slave module's globals at
+    every instantiation that it never took; with nothing given back, a few instantiations free
+    the dict under its module and glibc aborts the process at exit (a docs build did). Both
+    FMU paths give it back: FMUController after each instantiation, the plant's slave in its
+    constructor."""
+    from hevsim.cosim.fmi import pythonfmu_overreleases
+
+    md = read_model_description(str(plant_fmu))
+    assert pythonfmu_overreleases(md.generationTool)  # the pythonfmu these tests run with
+    for _ in range(4):
+        PlantSession(plant_fmu).close()
+    assert _missing_references("hevsim_plant_slave") == 0
+
+    path = build_controller_fmu(
+        tmp_path, "HeapCtrl", controller_source("HeapCtrl", RULE_INPUTS, RULE_OUTPUTS)
+    )
+    k = hev.ivt.final_drive_ratio / hev.body.wheel_radius_m
+    with FMUController(path, start_values={"k_rad_per_m": k}) as ctrl:
+        for _ in range(4):
+            ctrl.reset(hev, short_cycle)
+        assert _missing_references("heapctrl") == 0
+
+
+@pytest.mark.parametrize(
+    ("tool", "expected"),
+    [
+        ("PythonFMU 0.7.0", True),
+        ("PythonFMU 0.6.4", True),
+        ("PythonFMU 0.6.3", False),
+        ("pythonfmu 1.2.0rc1", True),
+        ("Dymola 2024x", False),
+        (None, False),
+    ],
+)
+def test_which_pythonfmu_versions_are_balanced(tool, expected):
+    from hevsim.cosim.fmi import pythonfmu_overreleases
+
+    assert pythonfmu_overreleases(tool) is expected

@@ -33,6 +33,7 @@ Modelica Association, *Functional Mock-up Interface 2.0.4* (co-simulation, ``fmi
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 import re
@@ -60,6 +61,28 @@ from ..sim.controller import (
 from ..vehicles import VehicleConfig, load_vehicle
 
 SENSOR_NAMES = tuple(f.name for f in fields(Sensors))
+
+#: pythonfmu versions whose binary releases one reference it does not own at every
+#: instantiation: ``findClass`` (PySlaveInstance.cpp, since 0.6.4 and still in 0.7.0) calls
+#: ``Py_DECREF`` on the slave module's globals, which ``PyModule_GetDict`` only borrowed. After
+#: a few instantiations the dict is freed while its module and functions still hold it, and the
+#: process's heap is corrupted when they go (glibc aborts at exit: "corrupted double-linked
+#: list"). A later version is assumed to have it too: the reference given back is then one too
+#: many, which only keeps the module's dict alive.
+PYTHONFMU_OVERRELEASE_SINCE = (0, 6, 4)
+
+
+def pythonfmu_overreleases(generation_tool: str | None) -> bool:
+    """Whether an FMU of this ``generationTool`` ("PythonFMU 0.7.0") has pythonfmu's binary
+    that over-releases its slave module's globals at every instantiation."""
+    found = re.fullmatch(r"\s*PythonFMU\s+(\d+)\.(\d+)\.(\d+)\S*\s*", generation_tool or "", re.I)
+    return found is not None and tuple(map(int, found.groups())) >= PYTHONFMU_OVERRELEASE_SINCE
+
+
+def give_back_pythonfmu_reference(namespace: dict) -> None:
+    """Give the slave module's globals back the reference pythonfmu's ``findClass`` took
+    (see :data:`PYTHONFMU_OVERRELEASE_SINCE`); once per instantiation."""
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
 
 
 def _measured(name: str) -> str:
@@ -543,6 +566,8 @@ def export_plant_fmu(
         "stop_time_s": n_steps * dt,
         "config": config.model_dump(),
         "hevsim_version": _version(),
+        # the FMU's binary is this pythonfmu's; its slave balances what the binary releases
+        "generation_tool": f"PythonFMU {_pythonfmu_version()}",
     }
     out = Path(out)
     if out.suffix.lower() != ".fmu":
@@ -574,6 +599,12 @@ def _build(builder, script: Path, out: Path, files, module: str) -> None:
     finally:
         sys.path[:] = path_before
         sys.modules.pop(module, None)
+
+
+def _pythonfmu_version() -> str:
+    from pythonfmu import __version__
+
+    return __version__
 
 
 def _version() -> str:
@@ -772,7 +803,10 @@ class FMUController:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=re.sub(r"\W", "_", self.path.stem) or "controller",
         )
-        self._call("instantiation", fmu.instantiate, False, callbacks, True)
+        try:
+            self._call("instantiation", fmu.instantiate, False, callbacks, True)
+        finally:
+            self._balance_pythonfmu()
         self._fmu = fmu
         self._call("fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
         self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
@@ -785,6 +819,19 @@ class FMUController:
             }[v.type]
             self._call(f"setting {key!r}", setter, [v.valueReference], [value])
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
+
+    def _balance_pythonfmu(self) -> None:
+        """After an instantiation of a pythonfmu FMU in this process: give its slave module the
+        reference pythonfmu's binary took (:data:`PYTHONFMU_OVERRELEASE_SINCE`)."""
+        if not pythonfmu_overreleases(self.model_description.generationTool):
+            return
+        try:
+            text = (Path(self._unzipped) / "resources" / "slavemodule.txt").read_text()
+        except OSError:
+            return
+        module = sys.modules.get(text.strip())
+        if module is not None:  # imported: findClass went on to release the reference
+            give_back_pythonfmu_reference(module.__dict__)
 
     def step(self, sensors: Sensors) -> dict[str, Any]:
         """Set the sensors, step the FMU over one period and return its commands."""

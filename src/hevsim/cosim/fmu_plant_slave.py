@@ -43,6 +43,10 @@ class HevsimPlant(Fmi2Slave):
         self._folder = folder
         meta = json.loads((folder / _fmi.PLANT_META_FILE).read_text(encoding="utf-8"))
         self._meta = meta
+        if _fmi.pythonfmu_overreleases(meta.get("generation_tool")):
+            # the binary that instantiates this class released a reference to this module's
+            # globals it did not own (hevsim.cosim.fmi.PYTHONFMU_OVERRELEASE_SINCE)
+            _fmi.give_back_pythonfmu_reference(globals())
         self.description = (
             f"hevsim plant: {meta['vehicle_name']} on {meta['cycle_name']}; inputs: supervisory "
             "commands, outputs: sensors (see hevsim docs/cosim.md)"
