@@ -221,13 +221,7 @@ def cycles_show(
 
 def _cycle_ambient_line(cycle) -> str:
     """What a cycle's ambient columns give, and what they are keyed on."""
-    parts = []
-    for label, arr, unit in (
-        ("temperature", cycle.ambient_temperature_c, "°C"),
-        ("pressure", cycle.ambient_pressure_kpa, "kPa"),
-    ):
-        if arr is not None:
-            parts.append(f"{label} {min(arr):g} to {max(arr):g} {unit}")
+    parts = [f"{label} {text}" for label, text in cycle.ambient_ranges().items()]
     if cycle.ambient_key == "distance":
         along = f"along the distance driven (0 to {cycle.ambient_distance_m[-1] / 1000.0:g} km)"
     else:

@@ -285,6 +285,18 @@ class DriveCycle:
             return None
         return "time" if self.ambient_distance_m is None else "distance"
 
+    def ambient_ranges(self) -> dict[str, str]:
+        """The range of each ambient column the cycle gives, as text: ``{"temperature":
+        "-7 to 2 °C", "pressure": "95 to 101.3 kPa"}`` (a column it does not give is left out)."""
+        ranges = {}
+        for label, values, unit in (
+            ("temperature", self.ambient_temperature_c, "°C"),
+            ("pressure", self.ambient_pressure_kpa, "kPa"),
+        ):
+            if values is not None:
+                ranges[label] = f"{min(values):g} to {max(values):g} {unit}"
+        return ranges
+
     def with_ambient(
         self,
         *,

@@ -233,17 +233,8 @@ def load_result(path: str | os.PathLike) -> Result:
 def _ambient_text(air, cycle) -> str:
     """The run's ambient: the configured one, or the range a cycle file gave per time or
     distance."""
-    temp = f"{air.temperature_c:g} °C"
-    pressure = f"{air.pressure_kpa:g} kPa"
-    by = (
-        "cycle file"
-        if getattr(cycle, "ambient_distance_m", None) is None
-        else ("cycle file, along distance")
-    )
-    given = getattr(cycle, "ambient_temperature_c", None)
-    if given is not None:
-        temp = f"{min(given):g} to {max(given):g} °C ({by})"
-    given = getattr(cycle, "ambient_pressure_kpa", None)
-    if given is not None:
-        pressure = f"{min(given):g} to {max(given):g} kPa ({by})"
-    return f"{temp}, {pressure}"
+    shown = {"temperature": f"{air.temperature_c:g} °C", "pressure": f"{air.pressure_kpa:g} kPa"}
+    if cycle is not None and cycle.ambient_key is not None:
+        by = "cycle file" if cycle.ambient_key == "time" else "cycle file, along distance"
+        shown.update({k: f"{v} ({by})" for k, v in cycle.ambient_ranges().items()})
+    return f"{shown['temperature']}, {shown['pressure']}"
