@@ -23,7 +23,9 @@ pytest.importorskip("markdown_exec", reason="the docs extra: pip install -e '.[d
 GOOD = '# Good\n\n```python exec="on" source="above" session="g" result="text"\nprint(6 * 7)\n```\n'
 
 
-def build(tmp_path: Path, pages: dict[str, str]) -> subprocess.CompletedProcess:
+def build(
+    tmp_path: Path, pages: dict[str, str], env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
     docs = tmp_path / "docs"
     docs.mkdir()
     (docs / "javascripts").mkdir()
@@ -41,7 +43,7 @@ def build(tmp_path: Path, pages: dict[str, str]) -> subprocess.CompletedProcess:
         capture_output=True,
         text=True,
         timeout=300,
-        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"} if env is None else env,
     )
 
 
@@ -64,3 +66,12 @@ def test_a_broken_link_fails_the_build(tmp_path):
     res = build(tmp_path, {"index.md": GOOD + "\n[gone](missing.md)\n"})
     assert res.returncode != 0
     assert "missing.md" in res.stderr
+
+
+def test_a_clean_build_prints_no_warning(tmp_path):
+    """Only INFO lines, with the environment as a user's (no switch that silences the theme):
+    the pinned theme prints no notice of its own (pyproject.toml, the docs extra)."""
+    res = build(tmp_path, {"index.md": GOOD}, env={"PATH": "/usr/bin:/bin"})
+    assert res.returncode == 0, res.stderr
+    lines = [line for line in (res.stdout + res.stderr).splitlines() if line.strip()]
+    assert lines and all(line.startswith("INFO") for line in lines), lines
