@@ -75,3 +75,26 @@ def test_a_clean_build_prints_no_warning(tmp_path):
     assert res.returncode == 0, res.stderr
     lines = [line for line in (res.stdout + res.stderr).splitlines() if line.strip()]
     assert lines and all(line.startswith("INFO") for line in lines), lines
+
+
+def test_every_test_the_pages_name_exists():
+    """The model pages and guides list the tests that hold their figures (by hand): each named
+    test file exists, and each named test function is defined in the suite."""
+    import re
+
+    texts = {p: p.read_text(encoding="utf-8") for p in (ROOT / "docs").rglob("*.md")}
+    texts[ROOT / "README.md"] = (ROOT / "README.md").read_text(encoding="utf-8")
+    suite = {p.name: p.read_text(encoding="utf-8") for p in (ROOT / "tests").glob("test_*.py")}
+    defined = set(re.findall(r"^\s*def (test_\w+)", "\n".join(suite.values()), re.M))
+    missing = []
+    for page, text in texts.items():
+        where = page.relative_to(ROOT)
+        for name in set(re.findall(r"tests/(test_\w+\.py)", text)):
+            if name not in suite:
+                missing.append(f"{where}: tests/{name}")
+        for name in set(re.findall(r"`(test_\w+)`|\.py::(test_\w+)", text)):
+            name = next(n for n in name if n)
+            if name not in defined:
+                missing.append(f"{where}: {name}")
+    assert not missing, missing
+    assert len(defined) > 500  # the suite was read
