@@ -11,9 +11,7 @@ from pathlib import Path
 
 from ..fileio import atomic_output
 from ..vehicles import load_vehicle
-from ..vehicles.model import vehicle_text
-
-_HEADER = re.compile(r"^\s*\[([^\[\]]+)\]\s*(#.*)?$")
+from ..vehicles.model import table_span, vehicle_text
 
 
 def _pct(x: float) -> str:
@@ -101,7 +99,7 @@ def calibrated_toml(text: str, result) -> str:
 
 
 def _set_key(lines: list[str], table: str, key: str, value, comment: list[str]) -> list[str]:
-    start, end = _section(lines, table)
+    start, end = table_span(lines, table)
     if start is None:  # no such table in the file yet: add it at the end
         lines = [*lines, "", f"[{table}]"]
         start, end = len(lines), len(lines)
@@ -116,19 +114,6 @@ def _set_key(lines: list[str], table: str, key: str, value, comment: list[str]) 
     while at > start and not lines[at - 1].strip():
         at -= 1
     return [*lines[:at], f"{key} = {shown}", *comment, *lines[at:]]
-
-
-def _section(lines: list[str], table: str) -> tuple[int | None, int]:
-    """[first line after the header, next header) of ``table``; '' is the top level."""
-    start = 0 if table == "" else None
-    for i, line in enumerate(lines):
-        m = _HEADER.match(line)
-        if m:
-            if start is not None:
-                return start, i
-            if m.group(1).strip() == table:
-                start = i + 1
-    return start, len(lines)
 
 
 def write_pareto(result, out: Path, dpi: int = 130) -> tuple[Path, Path]:

@@ -18,12 +18,12 @@ import os
 import re
 import typing
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from pydantic.fields import FieldInfo
 
 from ..vehicles import VehicleConfig
+from ..vehicles.model import table_span, vehicle_text
 
 __all__ = [
     "ParameterRow",
@@ -216,21 +216,14 @@ def file_entries(vehicle: str | os.PathLike, table: str) -> dict[str, tuple[str,
     the indented comment lines below its key is joined to it. Comment lines at the start of a
     line (about the table, not one key) are left out.
     """
-    if os.fspath(vehicle).endswith(".toml"):
-        text = Path(vehicle).read_text(encoding="utf-8")
-    else:
-        text = resources.files("hevsim.vehicles").joinpath(f"{vehicle}.toml").read_text("utf-8")
+    lines = vehicle_text(vehicle)[1].splitlines()
+    start, end = table_span(lines, table)
     out: dict[str, tuple[str, str]] = {}
-    inside = False
+    if start is None:
+        return out
     last: str | None = None
-    for raw in text.splitlines():
+    for raw in lines[start:end]:
         line = raw.strip()
-        if line.startswith("["):
-            inside = line.split("#")[0].strip() == f"[{table}]"
-            last = None
-            continue
-        if not inside:
-            continue
         if line.startswith("#"):
             if last is not None and raw[:1].isspace():  # an indented continuation
                 value, comment = out[last]

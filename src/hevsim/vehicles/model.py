@@ -35,6 +35,7 @@ beside the override (:attr:`VehicleConfig.mass_report`). Read the mass of a run 
 from __future__ import annotations
 
 import math
+import re
 import sys
 from importlib import resources
 from pathlib import Path
@@ -548,6 +549,24 @@ def vehicle_names() -> list[str]:
     """Names of the vehicle files shipped with hevsim."""
     folder = resources.files("hevsim.vehicles")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+#: a TOML table header line, ``[body]`` (a trailing comment allowed)
+TABLE_HEADER = re.compile(r"^\s*\[([^\[\]]+)\]\s*(#.*)?$")
+
+
+def table_span(lines: list[str], table: str) -> tuple[int | None, int]:
+    """[first line after its header, the next header) of ``table`` in a vehicle file's lines;
+    ``""`` is the top level. The start is None when the file has no such table."""
+    start = 0 if table == "" else None
+    for i, line in enumerate(lines):
+        m = TABLE_HEADER.match(line)
+        if m:
+            if start is not None:
+                return start, i
+            if m.group(1).strip() == table:
+                start = i + 1
+    return start, len(lines)
 
 
 def vehicle_text(name_or_path: str | Path) -> tuple[str, str]:
