@@ -748,6 +748,7 @@ class FMUController:
             period_s = float(step) if step is not None and float(step) > 0 else 0.008
         self.period_s = float(period_s)
         self._unzipped: str | None = None
+        self._pythonfmu_module: str | None = None
         self._fmu = None
         self._messages: list[str] = []
         self._finalizer = None
@@ -790,6 +791,7 @@ class FMUController:
         if self._unzipped is None:
             self._unzipped = extract(str(self.path))
             self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzipped, True)
+            self._pythonfmu_module = self._overreleasing_slave_module()
         md = self.model_description
         callbacks = fmi2.fmi2CallbackFunctions()
         callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
@@ -820,16 +822,20 @@ class FMUController:
             self._call(f"setting {key!r}", setter, [v.valueReference], [value])
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
 
-    def _balance_pythonfmu(self) -> None:
-        """After an instantiation of a pythonfmu FMU in this process: give its slave module the
-        reference pythonfmu's binary took (:data:`PYTHONFMU_OVERRELEASE_SINCE`)."""
+    def _overreleasing_slave_module(self) -> str | None:
+        """The slave module of a pythonfmu FMU whose binary over-releases it
+        (:data:`PYTHONFMU_OVERRELEASE_SINCE`), named in its resources; None for any other."""
         if not pythonfmu_overreleases(self.model_description.generationTool):
-            return
+            return None
         try:
-            text = (Path(self._unzipped) / "resources" / "slavemodule.txt").read_text()
+            return (Path(self._unzipped) / "resources" / "slavemodule.txt").read_text().strip()
         except OSError:
-            return
-        module = sys.modules.get(text.strip())
+            return None
+
+    def _balance_pythonfmu(self) -> None:
+        """After an instantiation in this process: give the slave module the reference
+        pythonfmu's binary took."""
+        module = sys.modules.get(self._pythonfmu_module or "")
         if module is not None:  # imported: findClass went on to release the reference
             give_back_pythonfmu_reference(module.__dict__)
 

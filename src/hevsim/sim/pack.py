@@ -170,13 +170,12 @@ def _uniform_cycle(cycle: DriveCycle) -> tuple[np.ndarray, np.ndarray, float, fl
     if not by_distance:
         columns["temperature_c"] = cycle.ambient_temperature_c
         columns["pressure_kpa"] = cycle.ambient_pressure_kpa
-    t_u, ambient = _on_uniform_grid(np.asarray(cycle.time_s, dtype=float), columns, _time_grid)
-    speed = ambient.pop("speed")
-    grade = ambient.pop("grade", None)
+    t_u, on_grid = _on_uniform_grid(np.asarray(cycle.time_s, dtype=float), columns, _time_grid)
+    speed = on_grid.pop("speed")
+    grade = on_grid.pop("grade", None)
     if grade is None:
         grade = np.zeros_like(speed)
-    if by_distance:
-        ambient = _uniform_distance_ambient(cycle)
+    ambient = _uniform_distance_ambient(cycle) if by_distance else on_grid
     return speed, grade, float(t_u[0]), float(1.0 / (t_u[1] - t_u[0])), ambient
 
 
