@@ -1,7 +1,7 @@
 """The hybrid against the paper's Tables 7-9, and the behaviour its strategy must show.
 
 These are predictions: the one calibrated value (rolling resistance) was set on the baseline.
-Where they miss the paper the test is an expected failure with its reason (``COAST_GAP``).
+Where they miss the paper the test is an expected failure with its reason (``PAPER_GAP``).
 """
 
 from __future__ import annotations
@@ -22,19 +22,19 @@ def _fe(runs, vehicle, cycle):
     return runs[(vehicle, cycle)].summary["fuel_economy_km_per_l"]
 
 
-#: Why the hybrid falls short of the paper since the driver's coast band (README, "Where we
-#: differ"): the built-in strategies regenerate only with the brake pressed, and the driver now
-#: coasts where it used to dab the brake, so kinetic energy the hybrid recovered before is
-#: spent on the dragged engine and the road; the baseline, which cannot regenerate, gained
-#: from the same change. Regeneration on accelerator release is issue 13 item 3.
-COAST_GAP = (
-    "known gap since the coast band (README): regeneration only with the brake pressed, the "
-    "driver coasts instead; issue 13 item 3"
+#: Why the hybrid falls short of the paper (README, "Where we differ"): with these components
+#: the dynamic-programming bound's improvement is below the paper's on every cycle (most of it
+#: the accessory's electrical path), and the built-in strategy, since issue 13 item 3
+#: (regeneration coasting, the battery priced by its chemical power), is 4.4-8.8 % above its
+#: bound, where the baseline's forward run is 3.0-7.3 % above its own.
+PAPER_GAP = (
+    "the bound's improvement is below the paper's with these components, and the forward "
+    "strategy is 4-9 % above its bound (README, 'Where we differ')"
 )
 
 
 def _gap(cycle: str) -> pytest.param:
-    return pytest.param(cycle, marks=pytest.mark.xfail(strict=True, reason=COAST_GAP))
+    return pytest.param(cycle, marks=pytest.mark.xfail(strict=True, reason=PAPER_GAP))
 
 
 @pytest.mark.parametrize("cycle", [_gap("nedc"), "ftp75", _gap("hwfet"), _gap("jp1015")])
@@ -44,7 +44,7 @@ def test_hev_fuel_economy_within_5_percent_of_table_9(paper_runs, cycle):
     assert abs(ours / paper - 1.0) < 0.05, f"{cycle}: {ours:.2f} vs {paper}"
 
 
-@pytest.mark.parametrize("cycle", [_gap(c) for c in PAPER_CYCLES])
+@pytest.mark.parametrize("cycle", [_gap("nedc"), _gap("ftp75"), "hwfet", _gap("jp1015")])
 def test_improvement_within_4_points_of_paper(paper_runs, cycle):
     gain = 100.0 * (_fe(paper_runs, "hev", cycle) / _fe(paper_runs, "baseline", cycle) - 1.0)
     assert abs(gain - IMPROVEMENT_PERCENT[cycle]) <= 4.0, f"{cycle}: {gain:.1f} %"
@@ -59,7 +59,8 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
             "hwfet",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="HWFET -0.7 %: today's strategy charges while cruising; issue 13 item 3",
+                reason="HWFET -0.4 %: its bound is +0.7 %, less than a forward run's own "
+                "distance from its bound (baseline 3.4 %, hybrid 4.4 %)",
             ),
         ),
         "jp1015",
@@ -102,15 +103,7 @@ def test_hev_speed_error_and_audit(paper_runs, cycle):
         "nedc",
         "ftp75",
         "hwfet",
-        pytest.param(
-            "jp1015",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="since the coast band the hybrid regenerates less on 10-15 and ends at "
-                "57.7 % SOC (2.3 points low, 0.6 % of the fuel energy: J1711 still calls it "
-                "charge-sustaining); on 4 km that battery energy is worth 2.2 % of the fuel",
-            ),
-        ),
+        "jp1015",
     ],
 )
 def test_corrected_and_raw_agree_for_charge_sustaining_runs(paper_runs, cycle):

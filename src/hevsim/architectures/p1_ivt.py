@@ -10,6 +10,7 @@ line with SOC-proportional charging and assist above a share of full load).
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 from ..components import maps
@@ -23,6 +24,7 @@ from ..components.engine_kernels import AUDIT_TERMS as ENGINE_AUDIT
 from ..components.engine_kernels import (
     ecu_step_at,
     engine_warmed,
+    fuelled_rate,
     full_load_torque,
     motoring_torque,
 )
@@ -30,6 +32,7 @@ from ..components.isa_kernels import AUDIT_TERMS as ISA_AUDIT
 from ..components.isa_kernels import LOG_CHANNELS as ISA_LOG
 from ..components.isa_kernels import STATES as ISA_STATES
 from ..components.isa_kernels import (
+    machine_loss_power,
     machine_on_battery,
     machine_window,
     mcu_step,
@@ -52,7 +55,7 @@ from ..controllers.tables import build_ecms_tables, pack_ecms_tables
 from ..core import layout as L
 from ..core.ambient import accessory_elec_power_w
 from ..core.assemble import template
-from ..core.interp import clip, lookup2
+from ..core.interp import clip, lookup1, lookup2
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
@@ -125,6 +128,117 @@ def rule_assist(p, t_in_req, full, t_isa_req, t_isa_min, t_isa_max):
     return t_isa_req
 
 
+@inline_kernel
+def chemical_power(p, tab, soc, terminal_w):
+    """The battery's chemical power [W] at terminal power ``terminal_w`` [W] (negative
+    charging): the internal-resistance model at ``soc``, the coulombic efficiency on charge
+    (warm cells; as the ECMS tables price it, ``controllers.tables.chemical_power_w``)."""
+    ocv = lookup1(tab, p, L.T_BATTERY_OCV, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    if terminal_w >= 0.0:
+        r_ohm = lookup1(tab, p, L.T_BATTERY_R_DIS, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    else:
+        r_ohm = lookup1(tab, p, L.T_BATTERY_R_CHG, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    disc = ocv * ocv - 4.0 * r_ohm * terminal_w
+    if disc < 0.0:
+        return 1e300
+    current_a = (ocv - math.sqrt(disc)) / (2.0 * r_ohm)
+    if current_a < 0.0:
+        return ocv * current_a * p[L.P_COULOMBIC_EFFICIENCY]
+    return ocv * current_a
+
+
+#: engine torques the ECMS tries while the car brakes, from zero to what the ISA can absorb
+N_OVERRUN_TORQUES = 6
+
+
+@kernel
+def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full):
+    """ECMS while the car coasts or brakes (issue 13 item 3): the engine torque [N m] that
+    costs least, fuel plus ``s`` times the battery's chemical power, with the ISA absorbing the
+    braking and the engine's torque; 0 keeps the fuel cut (the ISA then absorbs the braking less
+    the dragged engine's friction). A P1's engine turns with the wheels either way, so a fuelled
+    engine trades its friction for fuel at a marginal efficiency the bound uses while braking."""
+    s_factor = clip(
+        p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
+        p[L.P_ECMS_S_MIN],
+        p[L.P_ECMS_S_MAX],
+    )
+    price = s_factor / p[L.P_FUEL_LHV]
+    bus_w = p[L.P_ACCESSORY_ELEC_POWER]
+    w_pos = w if w > 0.0 else 0.0
+    t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
+    p_el = t_cut * w + machine_loss_power(p, tab, w_pos, t_cut)
+    best = price * chemical_power(p, tab, soc, p_el + bus_w)
+    best_t = 0.0
+    t_hi = t_drive_need - t_isa_min  # engine torque with the ISA at its generating limit
+    if t_hi > full:
+        t_hi = full
+    for i in range(1, N_OVERRUN_TORQUES):
+        t_e = t_hi * i / (N_OVERRUN_TORQUES - 1)
+        if t_e <= 0.0:
+            break
+        t_isa = t_drive_need - t_e
+        p_el = t_isa * w + machine_loss_power(p, tab, w_pos, t_isa)
+        cost = fuelled_rate(p, tab, w_pos, t_e) + price * chemical_power(p, tab, soc, p_el + bus_w)
+        if cost < best:
+            best = cost
+            best_t = t_e
+    return best_t
+
+
+@kernel
+def rule_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full):
+    """Rule-based: the fuel stays cut while the car coasts or brakes."""
+    return 0.0
+
+
+@inline_kernel
+def coast_brake_torque(p, tab, w_out, fd, eta_fd):
+    """The wheel braking torque [N m] the engine alone gives when it is dragged at the fuel-cut
+    speed (or at the top ratio below it) by a car coasting at IVT output speed ``w_out``: what
+    the driver's coast feels like, which the hybrid regenerates instead of burning in friction."""
+    ratio_c = clip(w_out / p[L.P_FUEL_CUT_SPEED], 0.05, p[L.P_RATIO_MAX])
+    w_c = w_out / ratio_c
+    t_drag = -motoring_torque(p, tab, w_c)
+    t_wheel = fd * (2.0 - eta_fd) * t_drag / ratio_c
+    return t_wheel if t_wheel > 0.0 else 0.0
+
+
+#: engine speeds the drag speed is chosen from, between the lowest the ratio allows (above the
+#: ECU's fuel-resume speed) and the fuel-cut speed
+N_DRAG_SPEEDS = 6
+#: the drag speed is kept this far above the resume speed, so the ECU does not refuel
+DRAG_MARGIN = 1.03
+
+
+@inline_kernel
+def least_loss_drag_speed(p, tab, w_out, t_brake_wheel, t_isa_min, fd, eta_fd):
+    """The engine speed [rad/s] at which braking the wheels by ``t_brake_wheel`` [N m] at IVT
+    output speed ``w_out`` returns the most electrical power: the engine's friction falls with
+    its speed and the ISA's torque, hence its copper loss, rises (the ISA within its window
+    ``t_isa_min``, taken at today's speed)."""
+    w_hi = p[L.P_FUEL_CUT_SPEED]
+    w_lo = DRAG_MARGIN * p[L.P_FUEL_RESUME_SPEED]
+    w_top = w_out / p[L.P_RATIO_MAX]
+    if w_top > w_lo:
+        w_lo = w_top
+    if w_lo >= w_hi:
+        return w_lo
+    t_out = -t_brake_wheel / (fd * (2.0 - eta_fd))
+    best_w = w_hi
+    best_p = 1e300
+    for i in range(N_DRAG_SPEEDS):
+        w = w_lo + (w_hi - w_lo) * i / (N_DRAG_SPEEDS - 1)
+        ratio = w_out / w
+        t_drive = ratio * t_out + ivt_loss_at(p, tab, ratio, t_out, w)
+        t_isa = clip(t_drive - motoring_torque(p, tab, w), t_isa_min, 0.0)
+        p_elec = t_isa * w + machine_loss_power(p, tab, w, t_isa)
+        if p_elec < best_p:
+            best_p = p_elec
+            best_w = w
+    return best_w
+
+
 @template
 def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     """Supervisory controller of the hybrid (8 ms) — ours; the paper's Part II is not available.
@@ -134,9 +248,14 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
       ``s = s0 + K (SOC_target - SOC)``, the engine speed, the ISA torque and whether the ISA
       alone drives (engine dragged with fuel cut). The engine delivers the rest of the IVT
       input torque; assist covers what exceeds its full load.
-    * Braking above a minimum speed: fuel cut, the engine dragged at the fuel-cut speed, the
-      ISA generating as much of the demanded braking as its envelope and the battery allow;
-      the friction brakes add the rest.
+    * Overrun above a minimum speed, braking or coasting (issue 13 item 3): fuel cut at once
+      (the ISA takes the torque step; no delay) down to the ECU's resume speed, the engine
+      dragged at the speed where the braking returns the most electrical power
+      (:func:`least_loss_drag_speed`: friction falls with speed, the ISA's copper loss rises),
+      and the ISA generating as much of the braking as its envelope and the battery allow. The
+      friction brakes add the rest of a pressed brake. Coasting, the braking is what the
+      engine dragged at the fuel-cut speed would give (:func:`coast_brake_torque`), so the car
+      coasts as the baseline does while the ISA recovers what the friction burnt.
     * Idle stop: the engine stops when the car stops (SOC permitting) and the ISA cranks it
       when the driver asks for torque again; cranking costs what it costs.
     """
@@ -256,25 +375,50 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             elif t_isa_req < -1.0:
                 mode = L.MODE_CHARGE
     else:
-        # --- overrun and braking: fuel cut, engine dragged, ISA regenerates
-        w_target, target_accel = rate_limited_target(cs, p, p[L.P_FUEL_CUT_SPEED], dt)
-        ratio_req = leading_ratio(p, w_out, k, a_dem, w_target)
+        # --- overrun and braking: fuel cut, the engine dragged at its least-loss speed, the
+        # ISA regenerating what the driver brakes and what the dragged engine would have
         mode = L.MODE_OVERRUN
-        if fuel_cut_allowed(cs, p, w, brk):
+        regen = v > p[L.P_REGEN_MIN_SPEED] and ratio > 0.05
+        w_drag = p[L.P_FUEL_CUT_SPEED]
+        t_brake_need = t_brake_dem
+        if regen:
+            if brk <= 0.0:
+                t_brake_need = coast_brake_torque(p, tab, w_out, fd, eta_fd)
+            w_drag = least_loss_drag_speed(p, tab, w_out, t_brake_need, t_isa_min, fd, eta_fd)
+        w_target, target_accel = rate_limited_target(cs, p, w_drag, dt)
+        ratio_req = leading_ratio(p, w_out, k, a_dem, w_target)
+        if regen:
+            # the ISA takes the torque step: no fuel-cut delay, down to the ECU's resume speed
+            if w > p[L.P_FUEL_RESUME_SPEED]:
+                fuel_on = 0.0
+        elif fuel_cut_allowed(cs, p, w, brk):
             fuel_on = 0.0
-        if brk > 0.0 and v > p[L.P_REGEN_MIN_SPEED] and ratio > 0.05:
+        if regen:
             # wheel braking torque -> IVT output torque (power flows backwards: 2 - eta) -> input
-            t_out_need = -t_brake_dem / (fd * (2.0 - eta_fd))
+            t_out_need = -t_brake_need / (fd * (2.0 - eta_fd))
             t_loss_need = ivt_loss_at(p, tab, ratio, t_out_need, w)
             t_drive_need = ratio * t_out_need + t_loss_need
             t_isa_req = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
-            t_regen_wheel = -fd * (2.0 - eta_fd) * (t_motoring + t_isa_req - t_loss_need) / ratio
-            if t_regen_wheel < 0.0:
-                t_regen_wheel = 0.0
-            t_brake_req = t_brake_dem - t_regen_wheel
-            if t_brake_req < 0.0:
-                t_brake_req = 0.0
-            mode = L.MODE_REGEN
+            if w > p[L.P_FUEL_RESUME_SPEED]:
+                full = full_load_torque(p, tab, w_pos)
+                t_e = overrun_split(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full)  # noqa: F821
+                if t_e > 0.0:
+                    # fuelled: the ISA absorbs the braking and the engine's torque
+                    fuel_on = 1.0
+                    t_engine_req = t_e
+                    t_isa_req = clip(t_drive_need - t_e, t_isa_min, 0.0)
+                    t_motoring = t_e  # the shaft's engine torque, for the brakes' share below
+            if brk > 0.0:
+                t_regen_wheel = (
+                    -fd * (2.0 - eta_fd) * (t_motoring + t_isa_req - t_loss_need) / ratio
+                )
+                if t_regen_wheel < 0.0:
+                    t_regen_wheel = 0.0
+                t_brake_req = t_brake_dem - t_regen_wheel
+                if t_brake_req < 0.0:
+                    t_brake_req = 0.0
+            if t_isa_req < -1.0 or brk > 0.0:
+                mode = L.MODE_REGEN
 
     write_requests(
         r,
@@ -299,8 +443,16 @@ def local_step(u, r, cs, x, p, tab, dt, status):
 
 
 STRATEGY_HOOKS = {
-    "ecms": {"traction_split": ecms_split, "assist_request": ecms_assist},
-    "rule_based": {"traction_split": rule_split, "assist_request": rule_assist},
+    "ecms": {
+        "traction_split": ecms_split,
+        "assist_request": ecms_assist,
+        "overrun_split": ecms_overrun,
+    },
+    "rule_based": {
+        "traction_split": rule_split,
+        "assist_request": rule_assist,
+        "overrun_split": rule_overrun,
+    },
 }
 
 
@@ -318,8 +470,10 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def ecms_tables(engine_params, ivt_params, isa_params, wheel_radius_m):
-    """The ECMS tables of the strategy (cached)."""
+def ecms_tables(
+    engine_params, ivt_params, isa_params, wheel_radius_m, battery_params, soc_target, bus_power_w
+):
+    """The ECMS tables of the strategy (cached): the battery priced by its chemical power."""
     return build_ecms_tables(
         maps.engine_map(engine_params),
         maps.ivt_map(ivt_params),
@@ -328,6 +482,9 @@ def ecms_tables(engine_params, ivt_params, isa_params, wheel_radius_m):
         final_drive_ratio=ivt_params.final_drive_ratio,
         final_drive_efficiency=ivt_params.final_drive_efficiency,
         ratio_max=ivt_params.ratio_max,
+        battery=maps.battery_tables(battery_params),
+        battery_soc=soc_target,
+        bus_power_w=bus_power_w,
     )
 
 
@@ -368,7 +525,15 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
         return
     p[L.P_ECMS_S0] = sup.ecms_equivalence_factor
     p[L.P_ECMS_KP] = sup.ecms_soc_gain
-    ecms = ecms_tables(vehicle.engine, vehicle.ivt, vehicle.isa, vehicle.body.wheel_radius_m)
+    ecms = ecms_tables(
+        vehicle.engine,
+        vehicle.ivt,
+        vehicle.isa,
+        vehicle.body.wheel_radius_m,
+        vehicle.battery,
+        sup.soc_target,
+        vehicle.accessory.battery_power_w,
+    )
     packing.maps["ecms_tables"] = ecms
     pack_ecms_tables(
         p,

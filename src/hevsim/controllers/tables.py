@@ -189,6 +189,21 @@ class EcmsTables:
     equivalent_fuel_kg_s: np.ndarray
 
 
+def chemical_power_w(battery, soc: float, terminal_w: np.ndarray) -> np.ndarray:
+    """The battery's chemical power [W] (OCV times the charge rate, with the coulombic
+    efficiency on charge) at terminal power ``terminal_w`` [W] (negative charging), from the
+    internal-resistance model at ``soc``; ``inf`` beyond the power the pack can deliver."""
+    ocv = float(np.interp(soc, battery.soc_grid, battery.ocv_v))
+    r_dis = float(np.interp(soc, battery.soc_grid, battery.r_discharge_ohm))
+    r_chg = float(np.interp(soc, battery.soc_grid, battery.r_charge_ohm))
+    r = np.where(terminal_w >= 0.0, r_dis, r_chg)
+    disc = ocv * ocv - 4.0 * r * terminal_w
+    with np.errstate(invalid="ignore"):
+        current_a = (ocv - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * r)
+    chem = ocv * current_a * np.where(current_a < 0.0, battery.coulombic_efficiency, 1.0)
+    return np.where(disc >= 0.0, chem, np.inf)
+
+
 def build_ecms_tables(
     engine: EngineMap,
     ivt: IvtLossMap,
@@ -204,6 +219,9 @@ def build_ecms_tables(
     n_power: int = 41,
     n_engine_speed: int = 40,
     n_isa_torque: int = 29,
+    battery=None,
+    battery_soc: float = 0.6,
+    bus_power_w: float = 0.0,
 ) -> EcmsTables:
     """Tabulate the ECMS optimum over wheel power, vehicle speed and equivalence factor.
 
@@ -212,6 +230,14 @@ def build_ecms_tables(
     input torque (eq. 2 with the loss of eq. 3) within its full load, or, as one more
     candidate, is dragged with fuel cut while the ISA supplies all of it and the motoring
     torque. Battery power limits are not known here; the controller applies them at run time.
+
+    With ``battery`` (:class:`~hevsim.components.battery.BatteryTables`) the equivalence factor
+    prices the battery's chemical power, what the SOC integrates, instead of the machine's
+    electrical power: the pack's internal resistance (at ``battery_soc``) on both ways and its
+    coulombic efficiency on charge, at the terminal power the machine adds to ``bus_power_w``
+    (the electrical accessory's draw). A charge stored and given back then costs its round trip,
+    so the strategy no longer charges at one operating point to assist at another for less than
+    the round trip loses (issue 13 item 3).
     """
     if s_grid is None:
         s_grid = np.linspace(1.0, 5.0, 9)
@@ -273,6 +299,10 @@ def build_ecms_tables(
         np.broadcast_to(w3, t_isa_fc.shape),
         np.clip(t_isa_fc, None, isa.torque_grid_n_m[-1]),
     )
+
+    if battery is not None:
+        p_el4 = chemical_power_w(battery, battery_soc, p_el4 + bus_power_w)
+        p_el_fc = chemical_power_w(battery, battery_soc, p_el_fc + bus_power_w)
 
     n_s = len(s_grid)
     shape = (n_s, n_power, n_speed)

@@ -1,0 +1,146 @@
+"""The P1 hybrid's overrun and its battery price (issue 13 item 3): regeneration while coasting,
+the least-loss drag speed, the battery's chemical power in the ECMS, and the ECMS's choice
+between fuel cut and a fuelled engine while braking; the built-in strategy no further from its
+bound on any paper cycle than before these changes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hevsim
+from hevsim import SimulationConfig, load_cycle, load_vehicle
+from hevsim.architectures.p1_ivt import (
+    DRAG_MARGIN,
+    chemical_power,
+    coast_brake_torque,
+    ecms_overrun,
+    least_loss_drag_speed,
+)
+from hevsim.components import maps
+from hevsim.components.engine_kernels import full_load_torque, motoring_torque
+from hevsim.components.isa_kernels import machine_loss_power
+from hevsim.components.ivt_kernels import ivt_loss_at
+from hevsim.controllers.tables import chemical_power_w
+from hevsim.core import layout as L
+from hevsim.sim.pack import pack
+
+#: the built-in strategy's distance from its bound before issue 13 item 3 (README, "Issue 13
+#: item 3"): regeneration only with the brake pressed, the ISA's electrical power priced
+BEFORE_ITEM_3_EXCESS = {"nedc": 0.079, "ftp75": 0.096, "hwfet": 0.059, "jp1015": 0.131}
+
+
+@pytest.fixture(scope="module")
+def hev_pack():
+    return pack(load_vehicle("hev"), load_cycle("jp1015"), SimulationConfig())
+
+
+def _fd(p):
+    return p[L.P_FINAL_DRIVE_RATIO], p[L.P_FINAL_DRIVE_EFFICIENCY]
+
+
+def _elec_w(p, tab, w_out, t_brake_wheel, t_isa_min, w):
+    """The ISA's electrical power [W] braking the wheels by ``t_brake_wheel`` at engine speed
+    ``w`` with the fuel cut (the function under test's own cost, written out again)."""
+    fd, eta = _fd(p)
+    ratio = w_out / w
+    t_out = -t_brake_wheel / (fd * (2.0 - eta))
+    t_drive = ratio * t_out + ivt_loss_at(p, tab, ratio, t_out, w)
+    t_isa = min(max(t_drive - motoring_torque(p, tab, w), t_isa_min), 0.0)
+    return t_isa * w + machine_loss_power(p, tab, w, t_isa)
+
+
+@pytest.mark.parametrize("t_brake_wheel", [150.0, 300.0, 600.0, 1500.0])
+def test_drag_speed_returns_more_than_the_fuel_cut_speed(hev_pack, t_brake_wheel):
+    """Within its range, and never returning less electrical power than the fuel-cut speed, the
+    old drag speed. Braking lightly a lower speed wins (the motoring friction, about 36 N m at
+    any speed, costs power in proportion to it); braking hard, with the ISA at its limit, the
+    higher speed takes more power at the same torque."""
+    p, tab = hev_pack.p, hev_pack.tab
+    fd, eta = _fd(p)
+    w_out = fd * p[L.P_INV_WHEEL_RADIUS] * 40.0 / 3.6
+    w = least_loss_drag_speed(p, tab, w_out, t_brake_wheel, -150.0, fd, eta)
+    assert DRAG_MARGIN * p[L.P_FUEL_RESUME_SPEED] - 1e-9 <= w <= p[L.P_FUEL_CUT_SPEED] + 1e-9
+    chosen = _elec_w(p, tab, w_out, t_brake_wheel, -150.0, w)
+    at_cut = _elec_w(p, tab, w_out, t_brake_wheel, -150.0, p[L.P_FUEL_CUT_SPEED])
+    assert chosen <= at_cut
+    if t_brake_wheel == 300.0:
+        assert w < p[L.P_FUEL_CUT_SPEED]
+        assert chosen < at_cut - 200.0  # measured 450 W more at 979 rpm than at 1100 rpm
+    if t_brake_wheel == 1500.0:
+        assert w == pytest.approx(p[L.P_FUEL_CUT_SPEED])
+
+
+def test_drag_speed_follows_the_top_ratio_at_speed(hev_pack):
+    """Fast enough that the top ratio puts the engine above the fuel-cut speed, the engine
+    turns as slowly as the ratio allows."""
+    p, tab = hev_pack.p, hev_pack.tab
+    fd, eta = _fd(p)
+    w_out = 1.2 * p[L.P_FUEL_CUT_SPEED] * p[L.P_RATIO_MAX]
+    w = least_loss_drag_speed(p, tab, w_out, 600.0, -150.0, fd, eta)
+    assert w == pytest.approx(w_out / p[L.P_RATIO_MAX])
+
+
+def test_coast_brake_torque_is_the_dragged_engine(hev_pack):
+    """Coasting, the wheels are braked by what the engine dragged at the fuel-cut speed gives
+    through the ratio and the final drive."""
+    p, tab = hev_pack.p, hev_pack.tab
+    fd, eta = _fd(p)
+    w_out = fd * p[L.P_INV_WHEEL_RADIUS] * 50.0 / 3.6
+    ratio = w_out / p[L.P_FUEL_CUT_SPEED]
+    expected = -fd * (2.0 - eta) * motoring_torque(p, tab, p[L.P_FUEL_CUT_SPEED]) / ratio
+    assert coast_brake_torque(p, tab, w_out, fd, eta) == pytest.approx(expected)
+    assert expected > 0.0
+
+
+@pytest.mark.parametrize("soc", [0.45, 0.6, 0.75])
+def test_chemical_power_prices_the_round_trip(hev_pack, soc):
+    """Discharging takes more from the cells than reaches the terminals, charging stores less
+    (resistance both ways, the coulombic efficiency on charge); the table builder's price and
+    the kernel's agree."""
+    battery = maps.battery_tables(load_vehicle("hev").battery)
+    for terminal_w in (5000.0, -5000.0):
+        table = float(chemical_power_w(battery, soc, np.array(terminal_w)))
+        kernel = chemical_power(hev_pack.p, hev_pack.tab, soc, terminal_w)
+        assert kernel == pytest.approx(table, rel=1e-6)
+        assert abs(table) > 5000.0 if terminal_w > 0 else abs(table) < 5000.0 * 0.905
+    assert chemical_power_w(battery, soc, np.array(1e9)) == np.inf
+
+
+def test_ecms_brakes_with_the_engine_fuelled_only_when_charge_is_dear(hev_pack):
+    """Moderate braking at 1000 rpm with room in the ISA's window: with the battery well below
+    its target (charge dear) the ECMS fuels the engine and the ISA absorbs its torque with the
+    braking; well above (charge cheap) it keeps the fuel cut."""
+    p, tab = hev_pack.p, hev_pack.tab
+    w = 1000.0 * np.pi / 30.0
+    t_mot = motoring_torque(p, tab, w)
+    full = full_load_torque(p, tab, w)
+    low = ecms_overrun(p, tab, 0.45, w, -40.0, t_mot, -150.0, full)
+    high = ecms_overrun(p, tab, 0.75, w, -40.0, t_mot, -150.0, full)
+    assert low > 0.0
+    assert high == 0.0
+
+
+def test_the_hybrid_regenerates_while_coasting(paper_runs):
+    """Neither pedal pressed above the regeneration speed with the engine turning: the fuel is
+    cut and the ISA generates (before item 3 it generated only with the brake pressed)."""
+    r = paper_runs[("hev", "jp1015")]
+    v_km_h = r["vehicle_speed_m_s"] * 3.6
+    coasting = (
+        (r["accelerator_pedal"] <= 0.0)
+        & (r["brake_pedal"] <= 0.0)
+        & (v_km_h > 15.0)
+        & (r["engine_speed_rad_s"] > 100.0)
+    )
+    assert coasting.sum() > 50  # log rows (0.1 s): a few seconds of coasting at least
+    generating = r["isa_electrical_power_w"][coasting] < 0.0
+    assert generating.mean() > 0.8
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cycle", sorted(BEFORE_ITEM_3_EXCESS))
+def test_built_in_strategy_nearer_its_bound_than_before_item_3(paper_runs, cycle):
+    """Issue 13's acceptance: at least as good as the strategy before it, on each paper cycle,
+    judged by the bound between the same SOCs."""
+    sc = hevsim.score(paper_runs[("hev", cycle)])
+    assert sc.excess < BEFORE_ITEM_3_EXCESS[cycle], sc.label
