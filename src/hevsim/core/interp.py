@@ -97,10 +97,10 @@ def lookup_sliced(tab, p, table, n_rows, s_index, x0, inv_dx, y0, inv_dy, x, y):
 
 
 @inline_kernel
-def lookup2_line_y(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
-    """The bilinear table at ``x`` as a line in ``y`` over the grid cell holding ``y``:
-    returns (value at ``y``, slope d/dy, lower and upper ``y`` of the cell). Beyond the last
-    grid point the slope is zero (the lookup clamps)."""
+def lookup2_row(p, table, x0, inv_dx, x):
+    """The ``x`` half of a bilinear lookup of 2-D table number ``table``: (index in ``tab`` of
+    the first point of the grid row below ``x``, points per row ``ny``, fraction ``fx`` of the
+    way to the next row). Lookups of one table at one ``x`` share it (:func:`row_line_y`)."""
     base = L.P_TABLES + 3 * table
     off = int(p[base])
     nx = int(p[base + 1])
@@ -112,21 +112,36 @@ def lookup2_line_y(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
         sx = nx - 1.000000001
     i = int(sx)
     fx = sx - i
+    return off + i * ny, ny, fx
+
+
+@inline_kernel
+def row_line_y(tab, k_row, ny, fx, y0, inv_dy, dy, y):
+    """:func:`lookup2_line_y` from the row half :func:`lookup2_row` (``k_row``, ``ny``, ``fx``)
+    and the ``y`` grid's spacing ``dy`` = 1 / ``inv_dy``."""
     sy = (y - y0) * inv_dy
-    dy = 1.0 / inv_dy
     if sy >= ny - 1:
-        k = off + i * ny + ny - 1
+        k = k_row + ny - 1
         value = tab[k] + fx * (tab[k + ny] - tab[k])
         return value, 0.0, y0 + (ny - 1) * dy, 1e300
     if sy < 0.0:
         sy = 0.0
     j = int(sy)
-    k = off + i * ny + j
+    k = k_row + j
     lo = tab[k] + fx * (tab[k + ny] - tab[k])
     hi = tab[k + 1] + fx * (tab[k + ny + 1] - tab[k + 1])
     slope = (hi - lo) * inv_dy
     y_lo = y0 + j * dy
     return lo + slope * (y - y_lo), slope, y_lo, y_lo + dy
+
+
+@inline_kernel
+def lookup2_line_y(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
+    """The bilinear table at ``x`` as a line in ``y`` over the grid cell holding ``y``:
+    returns (value at ``y``, slope d/dy, lower and upper ``y`` of the cell). Beyond the last
+    grid point the slope is zero (the lookup clamps)."""
+    k_row, ny, fx = lookup2_row(p, table, x0, inv_dx, x)
+    return row_line_y(tab, k_row, ny, fx, y0, inv_dy, 1.0 / inv_dy, y)
 
 
 @inline_kernel
