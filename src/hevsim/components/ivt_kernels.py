@@ -100,12 +100,14 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
         t_c = 0.0
         t_loss = 0.0
         # the ratio half of the map lookup and the cell width are the same in every pass
-        k_row, ny, fx = lookup2_row(p, L.T_IVT_LOSS, p[L.P_IVT_R0], p[L.P_IVT_INV_DR], ratio)
+        k_row, ny, ny_f, fx = lookup2_row(p, L.T_IVT_LOSS, p[L.P_IVT_R0], p[L.P_IVT_INV_DR], ratio)
         tn0 = p[L.P_IVT_TN0]
         inv_dtn = p[L.P_IVT_INV_DTN]
         dtn = 1.0 / inv_dtn
         for _ in range(4):
-            loss_at, slope, tn_lo, tn_hi = row_line_y(tab, k_row, ny, fx, tn0, inv_dtn, dtn, tn)
+            loss_at, slope, tn_lo, tn_hi = row_line_y(
+                tab, k_row, ny, ny_f, fx, tn0, inv_dtn, dtn, tn
+            )
             a0 = (loss_at - slope * tn) * fade_w  # loss at tn = 0 on this line
             b0 = slope * fade_w / t_out_max  # loss per N m of |T_c|
             rhs = n0 - c_r * a0

@@ -6,6 +6,11 @@ described by its first point ``x0`` and the inverse of its spacing ``inv_dx``. P
 array instead of a tuple of tables keeps the call overhead of the controllers and the plant
 small (measured: ~100 ns per call saved). Packing resamples every map onto such grids
 (DESIGN.md §3: binary search on uneven breakpoints doubled the run time).
+
+The grid sizes are compared with as the floats they are stored as (``p[base + 1] - 1.0`` is
+exactly ``float(n - 1)``: whole numbers far below 2**53); only the indices into ``tab`` are
+converted to integers (a float-int round trip per size and lookup, in the plant's derivative
+~20 of its ~60 conversions, saved).
 """
 
 from __future__ import annotations
@@ -19,12 +24,12 @@ def lookup1(tab, p, table, x0, inv_dx, x):
     """Value of 1-D table number ``table`` at ``x``, clamped to its grid."""
     base = L.P_TABLES + 3 * table
     off = int(p[base])
-    n = int(p[base + 1])
+    n_f = p[base + 1]
     s = (x - x0) * inv_dx
     if s <= 0.0:
         return tab[off]
-    if s >= n - 1:
-        return tab[off + n - 1]
+    if s >= n_f - 1.0:
+        return tab[off + int(n_f) - 1]
     i = int(s)
     f = s - i
     return tab[off + i] + f * (tab[off + i + 1] - tab[off + i])
@@ -35,18 +40,19 @@ def lookup2(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
     """Bilinear value of 2-D table number ``table`` (row-major ``[ix, iy]``) at (x, y)."""
     base = L.P_TABLES + 3 * table
     off = int(p[base])
-    nx = int(p[base + 1])
-    ny = int(p[base + 2])
+    nx_f = p[base + 1]
+    ny_f = p[base + 2]
+    ny = int(ny_f)
     sx = (x - x0) * inv_dx
     sy = (y - y0) * inv_dy
     if sx <= 0.0:
         sx = 0.0
-    elif sx >= nx - 1:
-        sx = nx - 1.000000001
+    elif sx >= nx_f - 1.0:
+        sx = nx_f - 1.000000001
     if sy <= 0.0:
         sy = 0.0
-    elif sy >= ny - 1:
-        sy = ny - 1.000000001
+    elif sy >= ny_f - 1.0:
+        sy = ny_f - 1.000000001
     i = int(sx)
     j = int(sy)
     fx = sx - i
@@ -99,31 +105,33 @@ def lookup_sliced(tab, p, table, n_rows, s_index, x0, inv_dx, y0, inv_dy, x, y):
 @inline_kernel
 def lookup2_row(p, table, x0, inv_dx, x):
     """The ``x`` half of a bilinear lookup of 2-D table number ``table``: (index in ``tab`` of
-    the first point of the grid row below ``x``, points per row ``ny``, fraction ``fx`` of the
-    way to the next row). Lookups of one table at one ``x`` share it (:func:`row_line_y`)."""
+    the first point of the grid row below ``x``, points per row ``ny`` as an integer and as a
+    float, fraction ``fx`` of the way to the next row). Lookups of one table at one ``x``
+    share it (:func:`row_line_y`)."""
     base = L.P_TABLES + 3 * table
     off = int(p[base])
-    nx = int(p[base + 1])
-    ny = int(p[base + 2])
+    nx_f = p[base + 1]
+    ny_f = p[base + 2]
     sx = (x - x0) * inv_dx
     if sx <= 0.0:
         sx = 0.0
-    elif sx >= nx - 1:
-        sx = nx - 1.000000001
+    elif sx >= nx_f - 1.0:
+        sx = nx_f - 1.000000001
     i = int(sx)
     fx = sx - i
-    return off + i * ny, ny, fx
+    ny = int(ny_f)
+    return off + i * ny, ny, ny_f, fx
 
 
 @inline_kernel
-def row_line_y(tab, k_row, ny, fx, y0, inv_dy, dy, y):
-    """:func:`lookup2_line_y` from the row half :func:`lookup2_row` (``k_row``, ``ny``, ``fx``)
-    and the ``y`` grid's spacing ``dy`` = 1 / ``inv_dy``."""
+def row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, dy, y):
+    """:func:`lookup2_line_y` from the row half :func:`lookup2_row` (``k_row``, ``ny``,
+    ``ny_f``, ``fx``) and the ``y`` grid's spacing ``dy`` = 1 / ``inv_dy``."""
     sy = (y - y0) * inv_dy
-    if sy >= ny - 1:
+    if sy >= ny_f - 1.0:
         k = k_row + ny - 1
         value = tab[k] + fx * (tab[k + ny] - tab[k])
-        return value, 0.0, y0 + (ny - 1) * dy, 1e300
+        return value, 0.0, y0 + (ny_f - 1.0) * dy, 1e300
     if sy < 0.0:
         sy = 0.0
     j = int(sy)
@@ -140,8 +148,8 @@ def lookup2_line_y(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
     """The bilinear table at ``x`` as a line in ``y`` over the grid cell holding ``y``:
     returns (value at ``y``, slope d/dy, lower and upper ``y`` of the cell). Beyond the last
     grid point the slope is zero (the lookup clamps)."""
-    k_row, ny, fx = lookup2_row(p, table, x0, inv_dx, x)
-    return row_line_y(tab, k_row, ny, fx, y0, inv_dy, 1.0 / inv_dy, y)
+    k_row, ny, ny_f, fx = lookup2_row(p, table, x0, inv_dx, x)
+    return row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, 1.0 / inv_dy, y)
 
 
 @inline_kernel
