@@ -11,12 +11,21 @@ The grid sizes are compared with as the floats they are stored as (``p[base + 1]
 exactly ``float(n - 1)``: whole numbers far below 2**53); only the indices into ``tab`` are
 converted to integers (a float-int round trip per size and lookup, in the plant's derivative
 ~20 of its ~60 conversions, saved).
+
+Reads of ``tab`` go through :data:`IDX`, unsigned: numba then skips the negative-index
+wraparound (a shift, a mask and an add, or a compare and a move, per read; the indices here
+are never negative, the grids clamp them).
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from . import layout as L
 from .jit import inline_kernel
+
+#: the index type of every ``tab`` read (unsigned: no wraparound code)
+IDX = np.uintp
 
 
 @inline_kernel
@@ -27,12 +36,12 @@ def lookup1(tab, p, table, x0, inv_dx, x):
     n_f = p[base + 1]
     s = (x - x0) * inv_dx
     if s <= 0.0:
-        return tab[off]
+        return tab[IDX(off)]
     if s >= n_f - 1.0:
-        return tab[off + int(n_f) - 1]
+        return tab[IDX(off + int(n_f) - 1)]
     i = int(s)
     f = s - i
-    return tab[off + i] + f * (tab[off + i + 1] - tab[off + i])
+    return tab[IDX(off + i)] + f * (tab[IDX(off + i + 1)] - tab[IDX(off + i)])
 
 
 @inline_kernel
@@ -58,8 +67,8 @@ def lookup2(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
     fx = sx - i
     fy = sy - j
     k = off + i * ny + j
-    a = tab[k] + fy * (tab[k + 1] - tab[k])
-    b = tab[k + ny] + fy * (tab[k + ny + 1] - tab[k + ny])
+    a = tab[IDX(k)] + fy * (tab[IDX(k + 1)] - tab[IDX(k)])
+    b = tab[IDX(k + ny)] + fy * (tab[IDX(k + ny + 1)] - tab[IDX(k + ny)])
     return a + fx * (b - a)
 
 
@@ -95,8 +104,8 @@ def lookup_sliced(tab, p, table, n_rows, s_index, x0, inv_dx, y0, inv_dy, x, y):
     out = 0.0
     for slab in range(2):
         k = off + ((js + slab) * n_rows + i) * ny + j
-        a = tab[k] + fy * (tab[k + 1] - tab[k])
-        b = tab[k + ny] + fy * (tab[k + ny + 1] - tab[k + ny])
+        a = tab[IDX(k)] + fy * (tab[IDX(k + 1)] - tab[IDX(k)])
+        b = tab[IDX(k + ny)] + fy * (tab[IDX(k + ny + 1)] - tab[IDX(k + ny)])
         val = a + fx * (b - a)
         out += val * (fs if slab == 1 else 1.0 - fs)
     return out
@@ -130,14 +139,14 @@ def row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, dy, y):
     sy = (y - y0) * inv_dy
     if sy >= ny_f - 1.0:
         k = k_row + ny - 1
-        value = tab[k] + fx * (tab[k + ny] - tab[k])
+        value = tab[IDX(k)] + fx * (tab[IDX(k + ny)] - tab[IDX(k)])
         return value, 0.0, y0 + (ny_f - 1.0) * dy, 1e300
     if sy < 0.0:
         sy = 0.0
     j = int(sy)
     k = k_row + j
-    lo = tab[k] + fx * (tab[k + ny] - tab[k])
-    hi = tab[k + 1] + fx * (tab[k + ny + 1] - tab[k + 1])
+    lo = tab[IDX(k)] + fx * (tab[IDX(k + ny)] - tab[IDX(k)])
+    hi = tab[IDX(k + 1)] + fx * (tab[IDX(k + ny + 1)] - tab[IDX(k + 1)])
     slope = (hi - lo) * inv_dy
     y_lo = y0 + j * dy
     return lo + slope * (y - y_lo), slope, y_lo, y_lo + dy
