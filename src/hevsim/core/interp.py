@@ -7,7 +7,7 @@ array instead of a tuple of tables keeps the call overhead of the controllers an
 small (measured: ~100 ns per call saved). Packing resamples every map onto such grids
 (DESIGN.md §3: binary search on uneven breakpoints doubled the run time).
 
-The grid sizes are compared with as the floats they are stored as (``p[base + 1] - 1.0`` is
+The grid sizes are compared as the floats they are stored as (``p[base + 1] - 1.0`` is
 exactly ``float(n - 1)``: whole numbers far below 2**53); only the indices into ``tab`` are
 converted to integers (a float-int round trip per size and lookup, in the plant's derivative
 ~20 of its ~60 conversions, saved).
