@@ -21,7 +21,7 @@ from hevsim.components import maps
 from hevsim.components.engine_kernels import full_load_torque, motoring_torque
 from hevsim.components.isa_kernels import machine_loss_power
 from hevsim.components.ivt_kernels import ivt_loss_at
-from hevsim.controllers.tables import chemical_power_w
+from hevsim.controllers.tables import BatteryPrice, chemical_power_w
 from hevsim.core import layout as L
 from hevsim.sim.pack import pack
 
@@ -98,13 +98,21 @@ def test_chemical_power_prices_the_round_trip(hev_pack, soc):
     """Discharging takes more from the cells than reaches the terminals, charging stores less
     (resistance both ways, the coulombic efficiency on charge); the table builder's price and
     the kernel's agree."""
-    battery = maps.battery_tables(load_vehicle("hev").battery)
+    price = BatteryPrice.at(maps.battery_tables(load_vehicle("hev").battery), soc)
     for terminal_w in (5000.0, -5000.0):
-        table = float(chemical_power_w(battery, soc, np.array(terminal_w)))
+        table = float(chemical_power_w(price, np.array(terminal_w)))
         kernel = chemical_power(hev_pack.p, hev_pack.tab, soc, terminal_w)
         assert kernel == pytest.approx(table, rel=1e-6)
         assert abs(table) > 5000.0 if terminal_w > 0 else abs(table) < 5000.0 * 0.905
-    assert chemical_power_w(battery, soc, np.array(1e9)) == np.inf
+    assert chemical_power_w(price, np.array(1e9)) == np.inf
+
+
+def test_the_battery_price_does_not_depend_on_capacity():
+    """A sweep over the pack's capacity reuses one set of ECMS tables per worker."""
+    vehicle = load_vehicle("hev")
+    bigger = vehicle.with_updates({"battery.capacity_ah": 8.0})
+    at = [BatteryPrice.at(maps.battery_tables(v.battery), 0.6) for v in (vehicle, bigger)]
+    assert at[0] == at[1]
 
 
 def test_ecms_brakes_with_the_engine_fuelled_only_when_charge_is_dear(hev_pack):

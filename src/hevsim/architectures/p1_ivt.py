@@ -51,7 +51,7 @@ from ..controllers.supervisor_kernels import (
     rate_limited_target,
     write_requests,
 )
-from ..controllers.tables import build_ecms_tables, pack_ecms_tables
+from ..controllers.tables import BatteryPrice, build_ecms_tables, pack_ecms_tables
 from ..core import layout as L
 from ..core.ambient import accessory_elec_power_w
 from ..core.assemble import template
@@ -470,9 +470,7 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
-def ecms_tables(
-    engine_params, ivt_params, isa_params, wheel_radius_m, battery_params, soc_target, bus_power_w
-):
+def ecms_tables(engine_params, ivt_params, isa_params, wheel_radius_m, battery_price, bus_power_w):
     """The ECMS tables of the strategy (cached): the battery priced by its chemical power."""
     return build_ecms_tables(
         maps.engine_map(engine_params),
@@ -482,8 +480,7 @@ def ecms_tables(
         final_drive_ratio=ivt_params.final_drive_ratio,
         final_drive_efficiency=ivt_params.final_drive_efficiency,
         ratio_max=ivt_params.ratio_max,
-        battery=maps.battery_tables(battery_params),
-        battery_soc=soc_target,
+        battery_price=battery_price,
         bus_power_w=bus_power_w,
     )
 
@@ -530,8 +527,7 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
         vehicle.ivt,
         vehicle.isa,
         vehicle.body.wheel_radius_m,
-        vehicle.battery,
-        sup.soc_target,
+        BatteryPrice.at(maps.battery_tables(vehicle.battery), sup.soc_target),
         vehicle.accessory.battery_power_w,
     )
     packing.maps["ecms_tables"] = ecms

@@ -12,6 +12,7 @@ optimisation belongs in tables, not in the 8 ms loop).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -189,18 +190,35 @@ class EcmsTables:
     equivalent_fuel_kg_s: np.ndarray
 
 
-def chemical_power_w(battery, soc: float, terminal_w: np.ndarray) -> np.ndarray:
+class BatteryPrice(NamedTuple):
+    """What the ECMS needs to price the battery's chemical power: the internal-resistance model
+    at one SOC (a key of the tables' cache: a pack's capacity does not enter it)."""
+
+    ocv_v: float
+    r_discharge_ohm: float
+    r_charge_ohm: float
+    coulombic_efficiency: float
+
+    @classmethod
+    def at(cls, battery, soc: float) -> BatteryPrice:
+        """From :class:`~hevsim.components.battery.BatteryTables` at ``soc``."""
+        return cls(
+            float(np.interp(soc, battery.soc_grid, battery.ocv_v)),
+            float(np.interp(soc, battery.soc_grid, battery.r_discharge_ohm)),
+            float(np.interp(soc, battery.soc_grid, battery.r_charge_ohm)),
+            float(battery.coulombic_efficiency),
+        )
+
+
+def chemical_power_w(price: BatteryPrice, terminal_w: np.ndarray) -> np.ndarray:
     """The battery's chemical power [W] (OCV times the charge rate, with the coulombic
     efficiency on charge) at terminal power ``terminal_w`` [W] (negative charging), from the
-    internal-resistance model at ``soc``; ``inf`` beyond the power the pack can deliver."""
-    ocv = float(np.interp(soc, battery.soc_grid, battery.ocv_v))
-    r_dis = float(np.interp(soc, battery.soc_grid, battery.r_discharge_ohm))
-    r_chg = float(np.interp(soc, battery.soc_grid, battery.r_charge_ohm))
-    r = np.where(terminal_w >= 0.0, r_dis, r_chg)
+    internal-resistance model ``price``; ``inf`` beyond the power the pack can deliver."""
+    ocv = price.ocv_v
+    r = np.where(terminal_w >= 0.0, price.r_discharge_ohm, price.r_charge_ohm)
     disc = ocv * ocv - 4.0 * r * terminal_w
-    with np.errstate(invalid="ignore"):
-        current_a = (ocv - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * r)
-    chem = ocv * current_a * np.where(current_a < 0.0, battery.coulombic_efficiency, 1.0)
+    current_a = (ocv - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * r)
+    chem = ocv * current_a * np.where(current_a < 0.0, price.coulombic_efficiency, 1.0)
     return np.where(disc >= 0.0, chem, np.inf)
 
 
@@ -219,8 +237,7 @@ def build_ecms_tables(
     n_power: int = 41,
     n_engine_speed: int = 40,
     n_isa_torque: int = 29,
-    battery=None,
-    battery_soc: float = 0.6,
+    battery_price: BatteryPrice | None = None,
     bus_power_w: float = 0.0,
 ) -> EcmsTables:
     """Tabulate the ECMS optimum over wheel power, vehicle speed and equivalence factor.
@@ -231,13 +248,12 @@ def build_ecms_tables(
     candidate, is dragged with fuel cut while the ISA supplies all of it and the motoring
     torque. Battery power limits are not known here; the controller applies them at run time.
 
-    With ``battery`` (:class:`~hevsim.components.battery.BatteryTables`) the equivalence factor
-    prices the battery's chemical power, what the SOC integrates, instead of the machine's
-    electrical power: the pack's internal resistance (at ``battery_soc``) on both ways and its
-    coulombic efficiency on charge, at the terminal power the machine adds to ``bus_power_w``
-    (the electrical accessory's draw). A charge stored and given back then costs its round trip,
-    so the strategy no longer charges at one operating point to assist at another for less than
-    the round trip loses (issue 13 item 3).
+    With ``battery_price`` the equivalence factor prices the battery's chemical power, what the
+    SOC integrates, instead of the machine's electrical power: the pack's internal resistance
+    on both ways and its coulombic efficiency on charge, at the terminal power the machine adds
+    to ``bus_power_w`` (the electrical accessory's draw). A charge stored and given back then
+    costs its round trip, so the strategy no longer charges at one operating point to assist at
+    another for less than the round trip loses (issue 13 item 3).
     """
     if s_grid is None:
         s_grid = np.linspace(1.0, 5.0, 9)
@@ -300,9 +316,9 @@ def build_ecms_tables(
         np.clip(t_isa_fc, None, isa.torque_grid_n_m[-1]),
     )
 
-    if battery is not None:
-        p_el4 = chemical_power_w(battery, battery_soc, p_el4 + bus_power_w)
-        p_el_fc = chemical_power_w(battery, battery_soc, p_el_fc + bus_power_w)
+    if battery_price is not None:
+        p_el4 = chemical_power_w(battery_price, p_el4 + bus_power_w)
+        p_el_fc = chemical_power_w(battery_price, p_el_fc + bus_power_w)
 
     n_s = len(s_grid)
     shape = (n_s, n_power, n_speed)
