@@ -16,6 +16,7 @@ from hevsim.architectures.p1_ivt import (
     coast_brake_torque,
     ecms_overrun,
     least_loss_drag_speed,
+    price_soc,
 )
 from hevsim.components import maps
 from hevsim.components.engine_kernels import full_load_torque, motoring_torque
@@ -107,12 +108,15 @@ def test_chemical_power_prices_the_round_trip(hev_pack, soc):
     assert chemical_power_w(price, np.array(1e9)) == np.inf
 
 
-def test_the_battery_price_does_not_depend_on_capacity():
-    """A sweep over the pack's capacity reuses one set of ECMS tables per worker."""
+def test_a_capacity_and_target_sweep_reuses_the_ecms_tables():
+    """The tables' price depends on neither the pack's capacity nor a SOC target within 0.05 of
+    the shipped one (bench_sweep's variants): one build per worker."""
     vehicle = load_vehicle("hev")
-    bigger = vehicle.with_updates({"battery.capacity_ah": 8.0})
-    at = [BatteryPrice.at(maps.battery_tables(v.battery), 0.6) for v in (vehicle, bigger)]
-    assert at[0] == at[1]
+    price = BatteryPrice.at(maps.battery_tables(vehicle.battery), price_soc(0.6))
+    for capacity_ah, soc_target in ((4.0, 0.56), (8.0, 0.64)):
+        variant = vehicle.with_updates({"battery.capacity_ah": capacity_ah})
+        tables = maps.battery_tables(variant.battery)
+        assert BatteryPrice.at(tables, price_soc(soc_target)) == price
 
 
 def test_ecms_brakes_with_the_engine_fuelled_only_when_charge_is_dear(hev_pack):

@@ -511,6 +511,13 @@ def pack_hybrid_settings(sup, p) -> None:
     p[L.P_ENGINE_OFF_SPEED] = sup.engine_off_vehicle_speed_km_h / 3.6
 
 
+def price_soc(soc_target: float) -> float:
+    """The SOC the ECMS tables price the battery at: the target to the nearest 0.1. The paper
+    pack's OCV and resistances move < 0.5 % and 1 % over +-0.05 SOC, and a sweep over the
+    target then builds its tables once per worker (0.4 s each)."""
+    return round(10.0 * soc_target) / 10.0
+
+
 def pack_hybrid_supervisor_of(vehicle, packing) -> None:
     """Idle stop, cranking, regeneration, the SOC target and the strategy's own settings."""
     sup = vehicle.supervisor
@@ -527,7 +534,7 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
         vehicle.ivt,
         vehicle.isa,
         vehicle.body.wheel_radius_m,
-        BatteryPrice.at(maps.battery_tables(vehicle.battery), sup.soc_target),
+        BatteryPrice.at(maps.battery_tables(vehicle.battery), price_soc(sup.soc_target)),
         vehicle.accessory.battery_power_w,
     )
     packing.maps["ecms_tables"] = ecms
