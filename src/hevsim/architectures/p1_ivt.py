@@ -10,14 +10,13 @@ line with SOC-proportional charging and assist above a share of full load).
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 from ..components import maps
 from ..components.battery_kernels import AUDIT_TERMS as BATTERY_AUDIT
 from ..components.battery_kernels import LOG_CHANNELS as BATTERY_LOG
 from ..components.battery_kernels import STATES as BATTERY_STATES
-from ..components.battery_kernels import battery_too_cold_to_crank, pack_battery
+from ..components.battery_kernels import battery_too_cold_to_crank, pack_battery, warm_current
 from ..components.body_kernels import AUDIT_TERMS as BODY_AUDIT
 from ..components.body_kernels import bcu_step
 from ..components.engine_kernels import AUDIT_TERMS as ENGINE_AUDIT
@@ -55,7 +54,7 @@ from ..controllers.tables import BatteryPrice, build_ecms_tables, pack_ecms_tabl
 from ..core import layout as L
 from ..core.ambient import accessory_elec_power_w
 from ..core.assemble import template
-from ..core.interp import clip, lookup1, lookup2
+from ..core.interp import clip, lookup2
 from ..core.jit import inline_kernel, kernel
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
@@ -133,15 +132,9 @@ def chemical_power(p, tab, soc, terminal_w):
     """The battery's chemical power [W] at terminal power ``terminal_w`` [W] (negative
     charging): the internal-resistance model at ``soc``, the coulombic efficiency on charge
     (warm cells; as the ECMS tables price it, ``controllers.tables.chemical_power_w``)."""
-    ocv = lookup1(tab, p, L.T_BATTERY_OCV, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    if terminal_w >= 0.0:
-        r_ohm = lookup1(tab, p, L.T_BATTERY_R_DIS, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    else:
-        r_ohm = lookup1(tab, p, L.T_BATTERY_R_CHG, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    disc = ocv * ocv - 4.0 * r_ohm * terminal_w
-    if disc < 0.0:
+    ocv, current_a = warm_current(p, tab, soc, terminal_w)
+    if current_a != current_a:
         return 1e300
-    current_a = (ocv - math.sqrt(disc)) / (2.0 * r_ohm)
     if current_a < 0.0:
         return ocv * current_a * p[L.P_COULOMBIC_EFFICIENCY]
     return ocv * current_a

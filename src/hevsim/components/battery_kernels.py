@@ -90,6 +90,23 @@ def battery_flows(x, u, p, tab, dx, p_batt_w):
     return current_a, v_term
 
 
+@inline_kernel
+def warm_current(p, tab, soc, p_batt_w):
+    """(OCV [V], current [A]) of the warm pack at terminal power ``p_batt_w`` [W] (negative
+    charging): the smaller root of ``P = (OCV - R I) I`` with the charge or discharge
+    resistance, as the plan of a strategy or a bound sees the battery (no polarisation lag);
+    the current is NaN beyond the power the pack can deliver."""
+    ocv = lookup1(tab, p, L.T_BATTERY_OCV, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    if p_batt_w >= 0.0:
+        r_ohm = lookup1(tab, p, L.T_BATTERY_R_DIS, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    else:
+        r_ohm = lookup1(tab, p, L.T_BATTERY_R_CHG, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
+    disc = ocv * ocv - 4.0 * r_ohm * p_batt_w
+    if disc < 0.0:
+        return ocv, np.nan
+    return ocv, (ocv - np.sqrt(disc)) / (2.0 * r_ohm)
+
+
 @kernel
 def battery_power_limits(p, tab, soc, temp_k):
     """(max discharge, max charge) terminal power [W], both >= 0, from the voltage window, the

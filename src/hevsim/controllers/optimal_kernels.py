@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..components.battery_kernels import battery_power_limits
+from ..components.battery_kernels import battery_power_limits, warm_current
 from ..components.body_kernels import road_load_force
 from ..components.engine_kernels import fuelled_rate, full_load_torque, motoring_torque
 from ..components.isa_kernels import isa_limits, machine_envelope, machine_loss_power
@@ -307,15 +307,9 @@ def soc_change(p, tab, soc, p_batt, dt):
     p_dis, p_chg = battery_power_limits(p, tab, soc, p[L.P_BATT_REF_TEMP_K])
     if p_batt > p_dis + 1e-6 or -p_batt > p_chg + 1e-6:
         return np.nan
-    ocv = lookup1(tab, p, L.T_BATTERY_OCV, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    if p_batt >= 0.0:
-        r = lookup1(tab, p, L.T_BATTERY_R_DIS, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    else:
-        r = lookup1(tab, p, L.T_BATTERY_R_CHG, p[L.P_SOC0], p[L.P_INV_DSOC], soc)
-    disc = ocv * ocv - 4.0 * r * p_batt
-    if disc < 0.0:
+    current = warm_current(p, tab, soc, p_batt)[1]
+    if current != current:
         return np.nan
-    current = (ocv - np.sqrt(disc)) / (2.0 * r)
     rate = current if current >= 0.0 else current * p[L.P_COULOMBIC_EFFICIENCY]
     return -rate * dt / p[L.P_BATTERY_CAPACITY]
 
