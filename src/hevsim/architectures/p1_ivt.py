@@ -44,6 +44,7 @@ from ..controllers.supervisor_kernels import (
     driver_demand,
     ecms_factor_index,
     ecms_lookup,
+    equivalence_factor,
     filter_demand,
     fuel_cut_allowed,
     leading_ratio,
@@ -151,12 +152,7 @@ def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full):
     braking and the engine's torque; 0 keeps the fuel cut (the ISA then absorbs the braking less
     the dragged engine's friction). A P1's engine turns with the wheels either way, so a fuelled
     engine trades its friction for fuel at a marginal efficiency the bound uses while braking."""
-    s_factor = clip(
-        p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
-        p[L.P_ECMS_S_MIN],
-        p[L.P_ECMS_S_MAX],
-    )
-    price = s_factor / p[L.P_FUEL_LHV]
+    price = equivalence_factor(p, soc) / p[L.P_FUEL_LHV]
     bus_w = p[L.P_ACCESSORY_ELEC_POWER]
     w_pos = w if w > 0.0 else 0.0
     t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)

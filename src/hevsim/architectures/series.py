@@ -58,7 +58,12 @@ from ..components.isa_kernels import STATES as MACHINE_STATES
 from ..components.isa_kernels import machine_loss_power, mcu_step_on_bus
 from ..controllers.driver_kernels import driver_step
 from ..controllers.genset_line import build_genset_line
-from ..controllers.supervisor_kernels import driver_demand, rate_limited_target, write_requests
+from ..controllers.supervisor_kernels import (
+    driver_demand,
+    equivalence_factor,
+    rate_limited_target,
+    write_requests,
+)
 from ..controllers.tables import uniform_interp2
 from ..core import layout as L
 from ..core.interp import clip, lookup1
@@ -175,11 +180,7 @@ def ecms_genset_power(p, tab, s, p_need_w, p_lo_w, p_hi_w, soc):
 def genset_decision(cs, p, tab, p_need_w, p_lo_w, p_hi_w, soc, running):
     """The strategy's running power [W] and whether it wants the genset on."""
     if p[P_GS_STRATEGY] < 0.5:
-        s = clip(
-            p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
-            p[L.P_ECMS_S_MIN],
-            p[L.P_ECMS_S_MAX],
-        )
+        s = equivalence_factor(p, soc)
         cs[L.C_ECMS_S] = s
         p_on, cheaper = ecms_genset_power(p, tab, s, p_need_w, p_lo_w, p_hi_w, soc)
         return p_on, cheaper or soc < p[P_GS_SOC_LOW]

@@ -93,14 +93,20 @@ def rate_limited_target(cs, p, w_target, dt):
 
 
 @inline_kernel
-def ecms_factor_index(cs, p, soc):
-    """The equivalence factor ``s = s0 + K (SOC_target - SOC)`` within its grid (kept in
-    ``cs`` for the log) as a fractional index into the ECMS tables' ``s`` slices."""
-    s_factor = clip(
+def equivalence_factor(p, soc):
+    """The ECMS's equivalence factor ``s = s0 + K (SOC_target - SOC)`` within its range."""
+    return clip(
         p[L.P_ECMS_S0] + p[L.P_ECMS_KP] * (p[L.P_SOC_TARGET] - soc),
         p[L.P_ECMS_S_MIN],
         p[L.P_ECMS_S_MAX],
     )
+
+
+@inline_kernel
+def ecms_factor_index(cs, p, soc):
+    """The equivalence factor (:func:`equivalence_factor`, kept in ``cs`` for the log) as a
+    fractional index into the ECMS tables' ``s`` slices."""
+    s_factor = equivalence_factor(p, soc)
     cs[L.C_ECMS_S] = s_factor
     return (s_factor - p[L.P_ECMS_SG0]) * p[L.P_ECMS_INV_DS]
 
