@@ -27,6 +27,19 @@ SHORT_CYCLE_SPEED_KM_H = (0.0, 0.0, 50.0, 50.0, 0.0, 0.0)
 #: source folder of the package under test, for subprocesses (the package is not installed)
 SRC_DIR = Path(hevsim.__file__).resolve().parents[1]
 
+#: at most this many pytest-xdist workers for ``-n auto`` (pyproject's addopts): each holds its
+#: own compiled kernels and session runs (about 1 GiB), and a many-core machine would spend
+#: more on starting workers and compiling the same kernels in each than the few long tests save
+MAX_WORKERS = 4
+
+
+def pytest_xdist_auto_num_workers(config) -> int:
+    """``-n auto``: one worker per core, at most :data:`MAX_WORKERS`."""
+    import os
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(cores or 1, MAX_WORKERS))
+
 
 def make_cycle(time_s, speed_km_h, name: str) -> DriveCycle:
     """A flat-road cycle through the breakpoints ``(time [s], speed [km/h])``, linear between."""

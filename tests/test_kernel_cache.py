@@ -56,7 +56,9 @@ def test_a_copied_install_reuses_the_compiled_kernels(tmp_path):
         root = tmp_path / name
         shutil.copytree(package, root / "hevsim", ignore=shutil.ignore_patterns("__pycache__"))
         env = dict(os.environ, PYTHONPATH=str(root), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-        env.pop("NUMBA_DISABLE_JIT", None)
+        # an explicit cache folder would hold both copies' kernels apart from NUMBA_CACHE_DIR
+        for name in ("NUMBA_DISABLE_JIT", "HEVSIM_KERNEL_CACHE"):
+            env.pop(name, None)
         proc = subprocess.run(
             [sys.executable, "-c", _RUN], env=env, capture_output=True, text=True, timeout=600
         )
