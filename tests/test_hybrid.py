@@ -26,10 +26,12 @@ def _fe(runs, vehicle, cycle):
 #: the dynamic-programming bound's improvement is below the paper's on every cycle (most of it
 #: the accessory's electrical path), and the built-in strategy, since issue 13 item 3
 #: (regeneration coasting, the battery priced by its chemical power), is 4.4-8.8 % above its
-#: bound, where the baseline's forward run is 3.0-7.3 % above its own.
+#: bound, where the baseline's forward run is 3.0-7.3 % above its own; since the tables plan
+#: below the stratified charge's limit (``supervisor.stratified_torque_margin``) 3.8-6.9 %, the
+#: baseline 1.9-3.4 %.
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 4-9 % above its bound (README, 'Where we differ')"
+    "strategy is 4-7 % above its bound (README, 'Where we differ')"
 )
 
 
@@ -37,7 +39,7 @@ def _gap(cycle: str) -> pytest.param:
     return pytest.param(cycle, marks=pytest.mark.xfail(strict=True, reason=PAPER_GAP))
 
 
-@pytest.mark.parametrize("cycle", [_gap("nedc"), "ftp75", _gap("hwfet"), _gap("jp1015")])
+@pytest.mark.parametrize("cycle", ["nedc", "ftp75", _gap("hwfet"), "jp1015"])
 def test_hev_fuel_economy_within_5_percent_of_table_9(paper_runs, cycle):
     ours = _fe(paper_runs, "hev", cycle)
     paper = FUEL_ECONOMY_KM_PER_L["hev"][cycle]
@@ -59,8 +61,8 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
             "hwfet",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="HWFET -0.4 %: its bound is +0.7 %, less than a forward run's own "
-                "distance from its bound (baseline 3.4 %, hybrid 4.4 %)",
+                reason="HWFET -0.5 %: its bound is +0.7 %, less than a forward run's own "
+                "distance from its bound (baseline 2.3 %, hybrid 3.8 %)",
             ),
         ),
         "jp1015",

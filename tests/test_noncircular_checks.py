@@ -22,11 +22,12 @@ PAPER_CYCLES = ("nedc", "ftp75", "hwfet", "jp1015")
 #: measured at commit time (README, "The best possible"): forward fuel over the backward
 #: minimum on the same maps, baseline with the built-in strategy and the Table 6 driver
 EXCESS_REASON = (
-    "measured forward excess of the baseline, with the driver's coast band: NEDC 3.0 %, FTP-75 "
-    "3.9 %, HWFET 3.4 %, 10-15 7.3 % over the backward minimum on the same maps (before the "
-    "band: 6.0, 7.8, 4.5, 12.2 %); by phase (benchmarks/forward_excess.py) FTP-75 loses 34 g in "
-    "traction (off-optimal operating points while the ratio follows the demand) and 16 g in "
-    "coasting and braking (fuel cut only above 1100 rpm and after its delay); issue 13 item 3"
+    "measured forward excess of the baseline, with the driver's coast band and the tables "
+    "planned 15 % below the stratified charge's limit: FTP-75 3.4 %, 10-15 3.1 % over the "
+    "backward minimum on the same maps (NEDC 1.9 %, HWFET 2.3 % pass; before the margin 3.0, "
+    "3.9, 3.4, 7.3 %, before the band 6.0, 7.8, 4.5, 12.2 %); FTP-75 loses the rest while "
+    "accelerating (benchmarks/operating_points.py: the speed target lags the demand) and while "
+    "coasting and braking (fuel cut only above 1100 rpm and after its delay)"
 )
 
 
@@ -78,6 +79,8 @@ def test_forward_excess_is_positive(paper_runs, cycle):
     "cycle",
     [
         pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=EXCESS_REASON))
+        if c in ("ftp75", "jp1015")
+        else c
         for c in PAPER_CYCLES
     ],
 )

@@ -543,6 +543,7 @@ ARCHITECTURE = Architecture(
         "supervisor.engine_speed_rate_up_rpm_s",
         "supervisor.engine_speed_rate_down_rpm_s",
         "supervisor.power_filter_s",
+        "supervisor.stratified_torque_margin",
     ),
     control=CONTROL,
 )

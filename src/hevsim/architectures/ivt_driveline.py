@@ -148,13 +148,33 @@ def pack_brakes_fuel_cut_idle(sup, p) -> None:
     p[L.P_IDLE_KI] = sup.idle_ki_n_m_per_rad
 
 
+def planning_engine(vehicle):
+    """The engine the strategy's tables plan on: the vehicle's, its stratified charge ending
+    ``supervisor.stratified_torque_margin`` below its BMEP limit (the plant keeps the limit).
+
+    The optimal line of a stratified engine runs along that limit, past which the fuel jumps
+    (homogeneous, throttled); while the demand rises the speed target lags it, and the torque
+    that makes up the power crossed the limit: the baseline burnt 16 of its 286 g on 10-15 there
+    (``benchmarks/operating_points.py``). The margin keeps a reserve of torque in the mode."""
+    margin = vehicle.supervisor.stratified_torque_margin
+    if margin == 0.0:
+        return vehicle.engine
+    engine = vehicle.engine
+    return engine.model_copy(
+        update={"stratified_max_bmep_bar": engine.stratified_max_bmep_bar * (1.0 - margin)}
+    )
+
+
 def pack_supervisor_of(vehicle, packing) -> None:
     """What every IVT strategy reads: fuel cut, idle and governor gains, the engine-speed
     target's rate limits, and the baseline's optimal-line tables."""
     sup = vehicle.supervisor
     p = packing.p
     tables = supervisor_tables(
-        vehicle.engine, vehicle.ivt, vehicle.body.wheel_radius_m, mechanical_accessory_w(vehicle)
+        planning_engine(vehicle),
+        vehicle.ivt,
+        vehicle.body.wheel_radius_m,
+        mechanical_accessory_w(vehicle),
     )
     packing.maps["tables"] = tables
     pack_brakes_fuel_cut_idle(sup, p)

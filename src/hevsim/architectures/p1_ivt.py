@@ -67,6 +67,7 @@ from .ivt_driveline import (
     engine_on_shaft,
     ivt_initial_state,
     ivt_interval_events,
+    planning_engine,
     shaft_to_vehicle,
 )
 
@@ -519,7 +520,7 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
     p[L.P_ECMS_S0] = sup.ecms_equivalence_factor
     p[L.P_ECMS_KP] = sup.ecms_soc_gain
     ecms = ecms_tables(
-        vehicle.engine,
+        planning_engine(vehicle),
         vehicle.ivt,
         vehicle.isa,
         vehicle.body.wheel_radius_m,

@@ -758,6 +758,7 @@ ARCHITECTURE = Architecture(
         "supervisor.engine_speed_rate_up_rpm_s",
         "supervisor.engine_speed_rate_down_rpm_s",
         "supervisor.power_filter_s",
+        "supervisor.stratified_torque_margin",
         "supervisor.engine_off_vehicle_speed_km_h",
         # a running engine on overrun has its fuel cut at once; the ECU resumes it below
         # fuel_resume_speed_rpm

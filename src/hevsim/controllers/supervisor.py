@@ -81,6 +81,13 @@ class SupervisorParams(Params):
         le=10.0,
         description="[s] filter on the wheel-power demand that picks the engine speed (ours)",
     )
+    stratified_torque_margin: float = Field(
+        0.0,
+        ge=0.0,
+        lt=1.0,
+        description="[-] the engine's operating line is planned this share below the stratified "
+        "charge's BMEP limit, so the torque a transient adds stays stratified (ours)",
+    )
     # hybrid
     soc_target: float = Field(0.60, ge=0.0, le=1.0, description="[-] SOC target (paper §5.2)")
     ecms_equivalence_factor: float = Field(2.7, gt=0.0, le=10.0, description="[-] s0")
