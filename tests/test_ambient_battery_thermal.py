@@ -32,8 +32,10 @@ from hevsim.sim.config import Ambient, SimulationConfig
 from hevsim.sim.pack import pack
 from hevsim.vehicles import load_vehicle
 
-#: baseline FTP-75 fuel [kg] before the ambient became an input (tests/test_paper_unchanged.py)
-BASELINE_FTP75_FUEL_KG = 1.3276694049564217
+#: baseline FTP-75 fuel [kg] at the default ambient, as tests/test_paper_unchanged.py pins it
+#: (bit-identical to the build before the ambient became an input; moved since only with that
+#: file's pins, last with the stratified margin)
+BASELINE_FTP75_FUEL_KG = 1.3286697838582013
 #: ISA standard atmosphere at 1600 m [kPa]: 101.325 (1 - 2.25577e-5 h)^5.25588
 P_1600M_KPA = 101.325 * (1.0 - 2.25577e-5 * 1600.0) ** 5.25588
 R_AIR = 287.05  # [J/(kg K)]

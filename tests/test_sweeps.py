@@ -230,9 +230,9 @@ def test_run_settings_vary_per_variant_and_key_their_runs(short_csv):
         config = by_id[row["run_id"]].config
         assert config["ambient"]["temperature_c"] == row["simulation.ambient.temperature_c"]
         assert config["initial_temperature_c"] == row["simulation.ambient.temperature_c"]
-        assert by_id[row["run_id"]].vehicle["body"]["drag_coefficient"] == row[
-            "body.drag_coefficient"
-        ]
+        assert (
+            by_id[row["run_id"]].vehicle["body"]["drag_coefficient"] == row["body.drag_coefficient"]
+        )
     assert spec.variant_config(0).ambient.temperature_c == -7.0
     assert spec.variant_vehicle(0) == spec.vehicle.with_updates({"body.drag_coefficient": 0.35})
 
