@@ -12,6 +12,7 @@ import pytest
 import hevsim
 from hevsim.architectures.ivt_driveline import planning_engine
 from hevsim.components.engine import torque_n_m_from_bmep
+from hevsim.errors import VehicleFileError
 from hevsim.sim.pack import pack
 
 RPM = np.pi / 30.0
@@ -26,6 +27,17 @@ def _with_margin(name: str, margin: float) -> hevsim.VehicleConfig:
 def test_the_shipped_paper_vehicles_plan_with_the_margin():
     assert hevsim.load_vehicle("baseline").supervisor.stratified_torque_margin == 0.15
     assert hevsim.load_vehicle("hev").supervisor.stratified_torque_margin == 0.15
+
+
+def test_a_margin_on_an_engine_without_a_stratified_charge_is_refused():
+    with pytest.raises(
+        VehicleFileError, match=r"supervisor\.stratified_torque_margin = 0\.15 needs"
+    ):
+        hevsim.load_vehicle("baseline").with_updates({"engine.stratified_max_bmep_bar": 0.0})
+    homogeneous = hevsim.load_vehicle("baseline").with_updates(
+        {"engine.stratified_max_bmep_bar": 0.0, "supervisor.stratified_torque_margin": 0.0}
+    )
+    assert planning_engine(homogeneous) is homogeneous.engine
 
 
 def test_the_planned_engine_lowers_only_the_stratified_limit():

@@ -253,6 +253,23 @@ class VehicleConfig(Params):
         return self
 
     @model_validator(mode="after")
+    def _stratified_margin_needs_a_stratified_engine(self) -> VehicleConfig:
+        margin = self.supervisor.stratified_torque_margin
+        engine = self.engine
+        has_mode = (
+            engine is not None
+            and engine.stratified_max_speed_rpm > 0.0
+            and engine.stratified_max_bmep_bar > 0.0
+        )
+        if margin != 0.0 and not has_mode:
+            raise ValueError(
+                f"supervisor.stratified_torque_margin = {margin!r} needs an engine with a "
+                "stratified charge (engine.stratified_max_speed_rpm and "
+                "engine.stratified_max_bmep_bar above 0); remove it or leave it at 0"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _hybrid_is_complete(self) -> VehicleConfig:
         for path in self.architecture.unused_fields:
             table, key = path.split(".")
