@@ -28,10 +28,11 @@ def _fe(runs, vehicle, cycle):
 #: (regeneration coasting, the battery priced by its chemical power), is 4.4-8.8 % above its
 #: bound, where the baseline's forward run is 3.0-7.3 % above its own; since the tables plan
 #: below the stratified charge's limit (``supervisor.stratified_torque_margin``) 3.8-6.9 %, the
-#: baseline 1.9-3.4 %.
+#: baseline 1.9-3.4 %; since the ECMS plans its overrun (``ecms_overrun_plan``) 3.7-6.1 %, and
+#: the hybrid is within 5 % of Table 9 on every paper cycle (HWFET -4.9 %).
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 4-7 % above its bound (README, 'Where we differ')"
+    "strategy is 3.7-6.1 % above its bound (README, 'Where we differ')"
 )
 
 
@@ -39,7 +40,7 @@ def _gap(cycle: str) -> pytest.param:
     return pytest.param(cycle, marks=pytest.mark.xfail(strict=True, reason=PAPER_GAP))
 
 
-@pytest.mark.parametrize("cycle", ["nedc", "ftp75", _gap("hwfet"), "jp1015"])
+@pytest.mark.parametrize("cycle", PAPER_CYCLES)
 def test_hev_fuel_economy_within_5_percent_of_table_9(paper_runs, cycle):
     ours = _fe(paper_runs, "hev", cycle)
     paper = FUEL_ECONOMY_KM_PER_L["hev"][cycle]
@@ -61,8 +62,8 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
             "hwfet",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="HWFET -0.5 %: its bound is +0.7 %, less than a forward run's own "
-                "distance from its bound (baseline 2.3 %, hybrid 3.8 %)",
+                reason="HWFET -0.3 %: its bound is +0.7 %, less than a forward run's own "
+                "distance from its bound (baseline 2.3 %, hybrid 3.7 %)",
             ),
         ),
         "jp1015",

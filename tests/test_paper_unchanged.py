@@ -25,6 +25,14 @@ lagging speed target adds while the demand rises stays stratified (chosen by the
 bound: its largest forward excess on the paper's cycles 7.3 -> 3.4 %); the calibration rule
 then re-set the rolling resistance 0.0121 -> 0.0124, and the ECMS's s0 rule 2.7 -> 2.5.
 
+The hybrid's moved once more when the ECMS planned its overrun (``ecms_overrun_plan``): while
+the car coasts or brakes it may keep the engine fuelled from idle speed up, idling on the shaft
+with the ISA taking all the braking, instead of dragging it with the fuel cut at 978 rpm or
+more; the fuelled engine at zero torque became a candidate, and the ISA torque of a fuelled
+candidate is clipped to its window (the hybrid nearer its bound on every paper cycle:
+4.4 / 6.8 / 3.8 / 6.9 -> 3.9 / 6.1 / 3.7 / 5.1 %). The s0 rule still gives 2.5; the baseline's
+figures did not move.
+
 A change that moves these figures on purpose rewrites them here with its reason
 (``python tests/test_paper_unchanged.py`` prints the current ones); anything else that moves
 them beyond 1e-6 relative is a regression.
@@ -78,56 +86,56 @@ PINNED = {
         "accelerator_to_brake_switches": 68.0,
     },
     "hev/nedc": {
-        "fuel_kg": 0.7607665513426234,
-        "fuel_economy_km_per_l": 10.859917144029966,
-        "speed_error_rms_km_h": 0.283415959937252,
-        "speed_error_peak_km_h": 1.7701398587069919,
-        "distance_km": 11.030522982016436,
-        "audit_residual_fraction": -8.994217116369058e-10,
-        "accelerator_to_brake_switches": 54.0,
-        "soc_final": 0.6154686334186783,
-        "soc_min": 0.5407483581138427,
-        "soc_max": 0.6229253139462821,
-        "fuel_economy_corrected_km_per_l": 10.906388624984451,
+        "fuel_kg": 0.7576026594112724,
+        "fuel_economy_km_per_l": 10.904881771075567,
+        "speed_error_rms_km_h": 0.2795661526233602,
+        "speed_error_peak_km_h": 1.7772012913375819,
+        "distance_km": 11.030130080550542,
+        "audit_residual_fraction": -1.4686216482834223e-09,
+        "accelerator_to_brake_switches": 50.0,
+        "soc_final": 0.6174039986591234,
+        "soc_min": 0.5409148678833431,
+        "soc_max": 0.6244306421903354,
+        "fuel_economy_corrected_km_per_l": 10.958601387765485,
     },
     "hev/ftp75": {
-        "fuel_kg": 1.201033008561371,
-        "fuel_economy_km_per_l": 11.085568833101936,
-        "speed_error_rms_km_h": 0.4046621671238724,
-        "speed_error_peak_km_h": 1.3994076978081773,
-        "distance_km": 17.775879956254453,
-        "audit_residual_fraction": -3.154994310399141e-09,
-        "accelerator_to_brake_switches": 81.0,
-        "soc_final": 0.5822194790135117,
-        "soc_min": 0.5409995437178556,
+        "fuel_kg": 1.1943931766614562,
+        "fuel_economy_km_per_l": 11.147476761681865,
+        "speed_error_rms_km_h": 0.40484381367921934,
+        "speed_error_peak_km_h": 1.3695221948329426,
+        "distance_km": 17.77632867976631,
+        "audit_residual_fraction": -4.033577660756876e-09,
+        "accelerator_to_brake_switches": 84.0,
+        "soc_final": 0.5841020541307315,
+        "soc_min": 0.5407308660514477,
         "soc_max": 0.6,
-        "fuel_economy_corrected_km_per_l": 11.041608163150613,
+        "fuel_economy_corrected_km_per_l": 11.106341548398907,
     },
     "hev/hwfet": {
-        "fuel_kg": 1.0091097024662756,
-        "fuel_economy_km_per_l": 12.252765785497477,
-        "speed_error_rms_km_h": 0.25672715064236223,
-        "speed_error_peak_km_h": 1.2851168638945738,
-        "distance_km": 16.507856924155302,
-        "audit_residual_fraction": -2.1602896288121806e-09,
+        "fuel_kg": 1.0075365304706274,
+        "fuel_economy_km_per_l": 12.271998922493488,
+        "speed_error_rms_km_h": 0.25848283036948655,
+        "speed_error_peak_km_h": 1.267604398777263,
+        "distance_km": 16.507993613228795,
+        "audit_residual_fraction": -2.021492748288226e-09,
         "accelerator_to_brake_switches": 13.0,
-        "soc_final": 0.5915434780086811,
-        "soc_min": 0.5398222842215353,
+        "soc_final": 0.5902936246837736,
+        "soc_min": 0.5381572014701421,
         "soc_max": 0.6,
-        "fuel_economy_corrected_km_per_l": 12.222841347204232,
+        "fuel_economy_corrected_km_per_l": 12.237856922543509,
     },
     "hev/jp1015": {
-        "fuel_kg": 0.2899288206154338,
-        "fuel_economy_km_per_l": 10.76270475595232,
-        "speed_error_rms_km_h": 0.29802507816207163,
-        "speed_error_peak_km_h": 1.0699735171772375,
-        "distance_km": 4.166112545427739,
-        "audit_residual_fraction": -5.357541540417439e-10,
-        "accelerator_to_brake_switches": 43.0,
-        "soc_final": 0.5820777174379307,
-        "soc_min": 0.5438631748038939,
+        "fuel_kg": 0.2874781061205888,
+        "fuel_economy_km_per_l": 10.85330067599808,
+        "speed_error_rms_km_h": 0.29376162379665677,
+        "speed_error_peak_km_h": 1.085912963334225,
+        "distance_km": 4.165669323755988,
+        "audit_residual_fraction": -1.3167935254353659e-09,
+        "accelerator_to_brake_switches": 37.0,
+        "soc_final": 0.5917844854964579,
+        "soc_min": 0.5515924938020833,
         "soc_max": 0.6,
-        "fuel_economy_corrected_km_per_l": 10.58233793023858,
+        "fuel_economy_corrected_km_per_l": 10.7556903149229,
     },
 }
 

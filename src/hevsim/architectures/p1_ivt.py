@@ -147,39 +147,45 @@ N_OVERRUN_TORQUES = 6
 
 
 @kernel
-def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full):
+def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full, fuelled_only):
     """ECMS while the car coasts or brakes (issue 13 item 3): the engine torque [N m] that
     costs least, fuel plus ``s`` times the battery's chemical power, with the ISA absorbing the
-    braking and the engine's torque; 0 keeps the fuel cut (the ISA then absorbs the braking less
-    the dragged engine's friction). A P1's engine turns with the wheels either way, so a fuelled
-    engine trades its friction for fuel at a marginal efficiency the bound uses while braking."""
+    braking and the engine's torque; -1 cuts the fuel (the ISA then absorbs the braking less
+    the dragged engine's friction), not a choice when ``fuelled_only``. A P1's engine turns
+    with the wheels either way, so a fuelled engine trades its friction for fuel at a marginal
+    efficiency the bound uses while braking; at zero torque it idles on the shaft and the ISA
+    takes all of the braking."""
     price = equivalence_factor(p, soc) / p[L.P_FUEL_LHV]
     bus_w = p[L.P_ACCESSORY_ELEC_POWER]
     w_pos = w if w > 0.0 else 0.0
-    t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
-    p_el = t_cut * w + machine_loss_power(p, tab, w_pos, t_cut)
-    best = price * chemical_power(p, tab, soc, p_el + bus_w)
-    best_t = 0.0
+    best = 1e300
+    if not fuelled_only:
+        t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
+        p_el = t_cut * w + machine_loss_power(p, tab, w_pos, t_cut)
+        best = price * chemical_power(p, tab, soc, p_el + bus_w)
+    best_t = -1.0
     t_hi = t_drive_need - t_isa_min  # engine torque with the ISA at its generating limit
     if t_hi > full:
         t_hi = full
-    for i in range(1, N_OVERRUN_TORQUES):
+    if t_hi < 0.0:
+        t_hi = 0.0
+    for i in range(N_OVERRUN_TORQUES):
         t_e = t_hi * i / (N_OVERRUN_TORQUES - 1)
-        if t_e <= 0.0:
-            break
-        t_isa = t_drive_need - t_e
+        t_isa = clip(t_drive_need - t_e, t_isa_min, 0.0)
         p_el = t_isa * w + machine_loss_power(p, tab, w_pos, t_isa)
         cost = fuelled_rate(p, tab, w_pos, t_e) + price * chemical_power(p, tab, soc, p_el + bus_w)
         if cost < best:
             best = cost
             best_t = t_e
+        if t_hi <= 0.0:
+            break
     return best_t
 
 
 @kernel
-def rule_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full):
+def rule_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full, fuelled_only):
     """Rule-based: the fuel stays cut while the car coasts or brakes."""
-    return 0.0
+    return -1.0
 
 
 @inline_kernel
@@ -229,6 +235,68 @@ def least_loss_drag_speed(p, tab, w_out, t_brake_wheel, t_isa_min, fd, eta_fd):
     return best_w
 
 
+@kernel
+def ecms_overrun_plan(p, tab, soc, w_out, t_brake_wheel, t_isa_min, fd, eta_fd):
+    """ECMS while the car coasts or brakes: the engine speed [rad/s] to aim for and whether the
+    engine stays fuelled, whichever costs least at steady state (fuel plus ``s`` times the
+    battery's chemical power) when the wheels are braked by ``t_brake_wheel`` [N m]: the fuel
+    cut at a speed between the resume and the fuel-cut speed (its friction brakes part of the
+    wheels), or fuelled at a speed from idle up, at zero torque (idling on the shaft: the ISA
+    takes all the braking) or charging as well. The ISA's window ``t_isa_min`` is today's."""
+    price = equivalence_factor(p, soc) / p[L.P_FUEL_LHV]
+    bus_w = p[L.P_ACCESSORY_ELEC_POWER]
+    w_hi = p[L.P_FUEL_CUT_SPEED]
+    w_top = w_out / p[L.P_RATIO_MAX]
+    t_out = -t_brake_wheel / (fd * (2.0 - eta_fd))
+    best_w = w_hi
+    best_cost = 1e300
+    best_fuelled = False
+    for fuelled in range(2):
+        w_lo = p[L.P_IDLE_SPEED] if fuelled == 1 else DRAG_MARGIN * p[L.P_FUEL_RESUME_SPEED]
+        if w_top > w_lo:
+            w_lo = w_top
+        n = N_DRAG_SPEEDS if w_lo < w_hi else 1
+        for i in range(n):
+            w = w_lo + (w_hi - w_lo) * i / (N_DRAG_SPEEDS - 1) if n > 1 else w_lo
+            ratio = w_out / w
+            t_drive = ratio * t_out + ivt_loss_at(p, tab, ratio, t_out, w)
+            if fuelled == 0:
+                t_isa = clip(t_drive - motoring_torque(p, tab, w), t_isa_min, 0.0)
+                p_el = t_isa * w + machine_loss_power(p, tab, w, t_isa)
+                cost = price * chemical_power(p, tab, soc, p_el + bus_w)
+                if cost < best_cost:
+                    best_cost = cost
+                    best_w = w
+                    best_fuelled = False
+                continue
+            t_hi = t_drive - t_isa_min
+            full = full_load_torque(p, tab, w)
+            if t_hi > full:
+                t_hi = full
+            if t_hi < 0.0:
+                t_hi = 0.0
+            for j in range(N_OVERRUN_TORQUES):
+                t_e = t_hi * j / (N_OVERRUN_TORQUES - 1)
+                t_isa = clip(t_drive - t_e, t_isa_min, 0.0)
+                p_el = t_isa * w + machine_loss_power(p, tab, w, t_isa)
+                cost = fuelled_rate(p, tab, w, t_e) + price * chemical_power(
+                    p, tab, soc, p_el + bus_w
+                )
+                if cost < best_cost:
+                    best_cost = cost
+                    best_w = w
+                    best_fuelled = True
+                if t_hi <= 0.0:
+                    break
+    return best_w, best_fuelled
+
+
+@kernel
+def rule_overrun_plan(p, tab, soc, w_out, t_brake_wheel, t_isa_min, fd, eta_fd):
+    """Rule-based: the fuel cut, the engine dragged at its least-loss speed."""
+    return least_loss_drag_speed(p, tab, w_out, t_brake_wheel, t_isa_min, fd, eta_fd), False
+
+
 @template
 def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
     """Supervisory controller of the hybrid (8 ms) — ours; the paper's Part II is not available.
@@ -238,14 +306,18 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
       ``s = s0 + K (SOC_target - SOC)``, the engine speed, the ISA torque and whether the ISA
       alone drives (engine dragged with fuel cut). The engine delivers the rest of the IVT
       input torque; assist covers what exceeds its full load.
-    * Overrun above a minimum speed, braking or coasting (issue 13 item 3): fuel cut at once
-      (the ISA takes the torque step; no delay) down to the ECU's resume speed, the engine
-      dragged at the speed where the braking returns the most electrical power
-      (:func:`least_loss_drag_speed`: friction falls with speed, the ISA's copper loss rises),
-      and the ISA generating as much of the braking as its envelope and the battery allow. The
-      friction brakes add the rest of a pressed brake. Coasting, the braking is what the
-      engine dragged at the fuel-cut speed would give (:func:`coast_brake_torque`), so the car
-      coasts as the baseline does while the ISA recovers what the friction burnt.
+    * Overrun above a minimum speed, braking or coasting (issue 13 item 3): the strategy's
+      plan gives the engine speed to aim for and whether the engine stays fuelled. Rule-based
+      (and the ECMS when that costs least): fuel cut at once (the ISA takes the torque step;
+      no delay) down to the ECU's resume speed, the engine dragged at the speed where the
+      braking returns the most electrical power (:func:`least_loss_drag_speed`: friction falls
+      with speed, the ISA's copper loss rises). The ECMS may instead keep the engine fuelled
+      from idle speed up, idling on the shaft or charging, so the ISA takes all the braking
+      (:func:`ecms_overrun_plan`). The ISA generates as much of the braking as its envelope
+      and the battery allow; the friction brakes add the rest of a pressed brake. Coasting,
+      the braking is what the engine dragged at the fuel-cut speed would give
+      (:func:`coast_brake_torque`), so the car coasts as the baseline does while the ISA
+      recovers what the friction burnt.
     * Idle stop: the engine stops when the car stops (SOC permitting) and the ISA cranks it
       when the driver asks for torque again; cranking costs what it costs.
     """
@@ -370,16 +442,19 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         mode = L.MODE_OVERRUN
         regen = v > p[L.P_REGEN_MIN_SPEED] and ratio > 0.05
         w_drag = p[L.P_FUEL_CUT_SPEED]
+        plan_fuelled = False
         t_brake_need = t_brake_dem
         if regen:
             if brk <= 0.0:
                 t_brake_need = coast_brake_torque(p, tab, w_out, fd, eta_fd)
-            w_drag = least_loss_drag_speed(p, tab, w_out, t_brake_need, t_isa_min, fd, eta_fd)
+            w_drag, plan_fuelled = overrun_plan(  # noqa: F821
+                p, tab, soc, w_out, t_brake_need, t_isa_min, fd, eta_fd
+            )
         w_target, target_accel = rate_limited_target(cs, p, w_drag, dt)
         ratio_req = leading_ratio(p, w_out, k, a_dem, w_target)
         if regen:
             # the ISA takes the torque step: no fuel-cut delay, down to the ECU's resume speed
-            if w > p[L.P_FUEL_RESUME_SPEED]:
+            if w > p[L.P_FUEL_RESUME_SPEED] and not plan_fuelled:
                 fuel_on = 0.0
         elif fuel_cut_allowed(cs, p, w, brk):
             fuel_on = 0.0
@@ -389,15 +464,18 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             t_loss_need = ivt_loss_at(p, tab, ratio, t_out_need, w)
             t_drive_need = ratio * t_out_need + t_loss_need
             t_isa_req = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
-            if w > p[L.P_FUEL_RESUME_SPEED]:
-                full = full_load_torque(p, tab, w_pos)
-                t_e = overrun_split(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full)  # noqa: F821
-                if t_e > 0.0:
-                    # fuelled: the ISA absorbs the braking and the engine's torque
-                    fuel_on = 1.0
-                    t_engine_req = t_e
-                    t_isa_req = clip(t_drive_need - t_e, t_isa_min, 0.0)
-                    t_motoring = t_e  # the shaft's engine torque, for the brakes' share below
+            # below the resume speed the ECU fuels the engine whatever the plan
+            fuelled_only = plan_fuelled or w <= p[L.P_FUEL_RESUME_SPEED]
+            full = full_load_torque(p, tab, w_pos)
+            t_e = overrun_split(  # noqa: F821
+                p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full, fuelled_only
+            )
+            if t_e >= 0.0:
+                # fuelled: the ISA absorbs the braking and the engine's torque
+                fuel_on = 1.0
+                t_engine_req = t_e
+                t_isa_req = clip(t_drive_need - t_e, t_isa_min, 0.0)
+                t_motoring = t_e  # the shaft's engine torque, for the brakes' share below
             if brk > 0.0:
                 t_regen_wheel = (
                     -fd * (2.0 - eta_fd) * (t_motoring + t_isa_req - t_loss_need) / ratio
@@ -437,11 +515,13 @@ STRATEGY_HOOKS = {
         "traction_split": ecms_split,
         "assist_request": ecms_assist,
         "overrun_split": ecms_overrun,
+        "overrun_plan": ecms_overrun_plan,
     },
     "rule_based": {
         "traction_split": rule_split,
         "assist_request": rule_assist,
         "overrun_split": rule_overrun,
+        "overrun_plan": rule_overrun_plan,
     },
 }
 
