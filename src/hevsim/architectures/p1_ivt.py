@@ -146,6 +146,32 @@ def chemical_power(p, tab, soc, terminal_w):
 N_OVERRUN_TORQUES = 6
 
 
+@inline_kernel
+def fuelled_braking(p, tab, soc, price, bus_w, w, w_pos, t_drive, t_isa_min, full):
+    """The least cost [kg/s] (fuel plus ``price`` times the battery's chemical power) of the
+    engine fuelled at shaft speed ``w`` [rad/s] while the shaft needs ``t_drive`` [N m] (< 0:
+    braking), and its engine torque: N_OVERRUN_TORQUES torques from zero (idling on the shaft,
+    the ISA taking all the braking) to what the ISA can absorb within its window."""
+    t_hi = t_drive - t_isa_min  # engine torque with the ISA at its generating limit
+    if t_hi > full:
+        t_hi = full
+    if t_hi < 0.0:
+        t_hi = 0.0
+    best = 1e300
+    best_t = 0.0
+    for i in range(N_OVERRUN_TORQUES):
+        t_e = t_hi * i / (N_OVERRUN_TORQUES - 1)
+        t_isa = clip(t_drive - t_e, t_isa_min, 0.0)
+        p_el = t_isa * w + machine_loss_power(p, tab, w_pos, t_isa)
+        cost = fuelled_rate(p, tab, w_pos, t_e) + price * chemical_power(p, tab, soc, p_el + bus_w)
+        if cost < best:
+            best = cost
+            best_t = t_e
+        if t_hi <= 0.0:
+            break
+    return best, best_t
+
+
 @kernel
 def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full, fuelled_only):
     """ECMS while the car coasts or brakes (issue 13 item 3): the engine torque [N m] that
@@ -158,28 +184,12 @@ def ecms_overrun(p, tab, soc, w, t_drive_need, t_motoring, t_isa_min, full, fuel
     price = equivalence_factor(p, soc) / p[L.P_FUEL_LHV]
     bus_w = p[L.P_ACCESSORY_ELEC_POWER]
     w_pos = w if w > 0.0 else 0.0
-    best = 1e300
-    if not fuelled_only:
-        t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
-        p_el = t_cut * w + machine_loss_power(p, tab, w_pos, t_cut)
-        best = price * chemical_power(p, tab, soc, p_el + bus_w)
-    best_t = -1.0
-    t_hi = t_drive_need - t_isa_min  # engine torque with the ISA at its generating limit
-    if t_hi > full:
-        t_hi = full
-    if t_hi < 0.0:
-        t_hi = 0.0
-    for i in range(N_OVERRUN_TORQUES):
-        t_e = t_hi * i / (N_OVERRUN_TORQUES - 1)
-        t_isa = clip(t_drive_need - t_e, t_isa_min, 0.0)
-        p_el = t_isa * w + machine_loss_power(p, tab, w_pos, t_isa)
-        cost = fuelled_rate(p, tab, w_pos, t_e) + price * chemical_power(p, tab, soc, p_el + bus_w)
-        if cost < best:
-            best = cost
-            best_t = t_e
-        if t_hi <= 0.0:
-            break
-    return best_t
+    cost, t_e = fuelled_braking(p, tab, soc, price, bus_w, w, w_pos, t_drive_need, t_isa_min, full)
+    if fuelled_only:
+        return t_e
+    t_cut = clip(t_drive_need - t_motoring, t_isa_min, 0.0)
+    p_el = t_cut * w + machine_loss_power(p, tab, w_pos, t_cut)
+    return t_e if cost < price * chemical_power(p, tab, soc, p_el + bus_w) else -1.0
 
 
 @kernel
@@ -269,25 +279,12 @@ def ecms_overrun_plan(p, tab, soc, w_out, t_brake_wheel, t_isa_min, fd, eta_fd):
                     best_w = w
                     best_fuelled = False
                 continue
-            t_hi = t_drive - t_isa_min
             full = full_load_torque(p, tab, w)
-            if t_hi > full:
-                t_hi = full
-            if t_hi < 0.0:
-                t_hi = 0.0
-            for j in range(N_OVERRUN_TORQUES):
-                t_e = t_hi * j / (N_OVERRUN_TORQUES - 1)
-                t_isa = clip(t_drive - t_e, t_isa_min, 0.0)
-                p_el = t_isa * w + machine_loss_power(p, tab, w, t_isa)
-                cost = fuelled_rate(p, tab, w, t_e) + price * chemical_power(
-                    p, tab, soc, p_el + bus_w
-                )
-                if cost < best_cost:
-                    best_cost = cost
-                    best_w = w
-                    best_fuelled = True
-                if t_hi <= 0.0:
-                    break
+            cost, _ = fuelled_braking(p, tab, soc, price, bus_w, w, w, t_drive, t_isa_min, full)
+            if cost < best_cost:
+                best_cost = cost
+                best_w = w
+                best_fuelled = True
     return best_w, best_fuelled
 
 
