@@ -1,7 +1,9 @@
 """Where the forward runs lose against the dynamic-programming bound on the same maps (issue 13):
 fuel per phase of each cycle (standstill, traction, coast/brake: the sign of the wheel force
 the cycle needs), and for the hybrid the ISA's electrical energy per phase, forward against
-the bound. Prints one table per vehicle; run with ``python benchmarks/forward_excess.py``.
+the bound, and the hybrid's coast-and-brake fuel on the steps where the bound stops the engine,
+fuels it or cuts its fuel. Prints one table per vehicle; run with
+``python benchmarks/forward_excess.py``.
 """
 
 from __future__ import annotations
@@ -11,7 +13,12 @@ import time
 import numpy as np
 
 import hevsim
-from hevsim.controllers.optimal_kernels import wheel_output_torque
+from hevsim.controllers.optimal_kernels import (
+    MODE_FUEL_CUT,
+    MODE_FUELLED,
+    MODE_OFF,
+    wheel_output_torque,
+)
 from hevsim.optimal import optimal
 from hevsim.optimal.dp import _steps
 from hevsim.sim.pack import pack
@@ -32,12 +39,31 @@ def phases(vehicle, cycle):
     return t_u, phase
 
 
+def per_step(t_u, time_s, signal):
+    """Integral of a logged signal over each 1 s step of the bound."""
+    cum = np.concatenate(([0.0], np.cumsum(0.5 * (signal[1:] + signal[:-1]) * np.diff(time_s))))
+    return np.diff(np.interp(t_u, time_s, cum))
+
+
 def per_phase(t_u, phase, time_s, signal):
     """Integral of a logged signal over each 1 s step, summed per phase."""
-    cum = np.concatenate(([0.0], np.cumsum(0.5 * (signal[1:] + signal[:-1]) * np.diff(time_s))))
-    at = np.interp(t_u, time_s, cum)
-    step = np.diff(at)
+    step = per_step(t_u, time_s, signal)
     return [float(step[phase == i].sum()) for i in range(3)]
+
+
+def coast_by_bound_mode(t_u, phase, r, b):
+    """Coast-and-brake fuel [g] on the steps where the bound stops the engine, fuels it or
+    cuts its fuel, forward / bound: where the forward strategy spends what the bound does not."""
+    step = per_step(t_u, np.asarray(r.time_s), np.asarray(r["fuel_rate_kg_s"]))
+    mode = b["engine_mode"].astype(int)
+    bound = b["fuel_rate_kg_s"]
+    cells = []
+    for m, label in ((MODE_OFF, "stopped"), (MODE_FUELLED, "fuelled"), (MODE_FUEL_CUT, "fuel cut")):
+        q = (phase == 2) & (mode == m)
+        cells.append(
+            f"{label} {int(q.sum())} s: {1000 * step[q].sum():.1f} / {1000 * bound[q].sum():.1f}"
+        )
+    return "; ".join(cells)
 
 
 def main() -> None:
@@ -79,6 +105,10 @@ def main() -> None:
                 print(
                     "          ISA generated [kJ] traction {:.0f} / {:.0f}, coast+brake "
                     "{:.0f} / {:.0f}; motoring [kJ] traction {:.0f} / {:.0f}".format(*kj)
+                )
+                print(
+                    "          coast+brake fuel [g] where the bound's engine is "
+                    + coast_by_bound_mode(t_u, phase, r, b)
                 )
 
 

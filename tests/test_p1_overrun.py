@@ -231,7 +231,7 @@ def test_the_hybrid_brakes_with_the_engine_idling_on_the_shaft(paper_runs):
 #: why the built-in strategy is not yet within 2 % of its bound (README, "The ECMS plans its
 #: overrun"): on FTP-75 34.3 g in traction, where the baseline's own forward excess is 27 g (the
 #: driver, the engine's speed changes, the operating points while the ratio follows the
-#: demand), and 34.8 g coasting and braking, 30.8 g of it where the bound stops the engine
+#: demand), and 34.8 g coasting and braking, 30.7 g of it where the bound stops the engine
 #: with the clutch open (sailing), which the P1 strategy does not do
 NOT_WITHIN_2_PERCENT = (
     "the hybrid is 3.9 / 6.1 / 3.7 / 5.1 % above its bound (NEDC / FTP-75 / HWFET / 10-15): "
