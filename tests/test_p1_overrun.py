@@ -225,7 +225,9 @@ def test_the_hybrid_brakes_with_the_engine_idling_on_the_shaft(paper_runs):
         & (r["isa_electrical_power_w"] < -1000.0)
         & (r["accelerator_pedal"] <= 0.0)
     )
-    assert idling_regen.sum() > 300  # log rows (0.1 s): half a minute at least
+    # log rows (0.1 s): measured 181 s, against 22 s before the plan (the ECU refuelling the
+    # engine below the resume speed)
+    assert idling_regen.sum() > 600
 
 
 #: why the built-in strategy is not yet within 2 % of its bound (README, "The ECMS plans its
