@@ -20,7 +20,7 @@ import numpy as np
 from forward_excess import phases
 
 import hevsim
-from hevsim.controllers.tables import uniform_interp2
+from hevsim.controllers.power_split_tables import least_fuel_at_power
 from hevsim.optimal import optimal
 from hevsim.sim.maps import engine_map
 
@@ -29,24 +29,6 @@ CYCLES = ("nedc", "ftp75", "hwfet", "jp1015")
 CRUISE_M_S2 = 0.2
 #: engine speeds tried for the best point of each sample's power
 N_SPEEDS = 200
-
-
-def best_fuel_rate(em, power_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Least fuel rate [kg/s] and its speed [rad/s] at which the engine map ``em`` delivers each
-    brake power of ``power_w`` [W] (>= 0), from idle to its top speed within full load."""
-    speeds = np.linspace(em.idle_speed_rad_s, em.max_speed_rad_s, N_SPEEDS)
-    full = np.interp(speeds, em.speed_grid_rad_s, em.full_load_torque_n_m)
-    torque = power_w[:, None] / speeds[None, :]
-    rate = uniform_interp2(
-        em.fuel_rate_kg_s,
-        em.speed_grid_rad_s,
-        em.torque_grid_n_m,
-        np.broadcast_to(speeds, torque.shape).ravel(),
-        np.minimum(torque, full[None, :]).ravel(),
-    ).reshape(torque.shape)
-    rate = np.where(torque <= full[None, :], rate, np.inf)
-    best = np.argmin(rate, axis=1)
-    return rate[np.arange(len(power_w)), best], speeds[best]
 
 
 def report(vehicle_name: str, cycle_name: str) -> None:
@@ -64,7 +46,7 @@ def report(vehicle_name: str, cycle_name: str) -> None:
     fuel_rate = np.asarray(run["fuel_rate_kg_s"])
     power_w = np.maximum(w * np.asarray(run["engine_torque_n_m"]), 0.0)
     accel = np.gradient(np.asarray(run["vehicle_speed_m_s"]), time_s)
-    best_rate, best_w = best_fuel_rate(engine_map(vehicle.engine), power_w)
+    best_rate, best_w = least_fuel_at_power(engine_map(vehicle.engine), power_w, N_SPEEDS)
     traction = (phase[step] == 1) & (np.asarray(run["fuel_on"]) > 0.5)
     bound = optimal(
         vehicle,

@@ -51,12 +51,13 @@ class PowerSplitTables:
     max_wheel_torque_n_m: np.ndarray
 
 
-def best_efficiency_line(engine: EngineMap, power_grid_w: np.ndarray, n_speed: int = 120):
-    """Speed [rad/s] that gives each power of ``power_grid_w`` with least fuel, idle to
-    maximum speed within full load; made non-decreasing in power."""
+def least_fuel_at_power(engine: EngineMap, power_w: np.ndarray, n_speed: int = 120):
+    """(least fuel rate [kg/s], its speed [rad/s]) at which the engine delivers each brake power
+    of ``power_w`` [W] (>= 0): ``n_speed`` speeds from idle to maximum, within full load
+    (infinite fuel where no speed can)."""
     w = np.linspace(engine.idle_speed_rad_s, engine.max_speed_rad_s, n_speed)
     full = np.interp(w, engine.speed_grid_rad_s, engine.full_load_torque_n_m)
-    t = power_grid_w[:, None] / w[None, :]
+    t = power_w[:, None] / w[None, :]
     fuel = uniform_interp2(
         engine.fuel_rate_kg_s,
         engine.speed_grid_rad_s,
@@ -65,7 +66,15 @@ def best_efficiency_line(engine: EngineMap, power_grid_w: np.ndarray, n_speed: i
         np.clip(t, 0.0, None),
     )
     fuel = np.where(t <= full[None, :], fuel, np.inf)
-    best = w[np.argmin(fuel, axis=1)]
+    best = np.argmin(fuel, axis=1)
+    return fuel[np.arange(len(power_w)), best], w[best]
+
+
+def best_efficiency_line(engine: EngineMap, power_grid_w: np.ndarray, n_speed: int = 120):
+    """Speed [rad/s] that gives each power of ``power_grid_w`` with least fuel, idle to
+    maximum speed within full load (:func:`least_fuel_at_power`); made non-decreasing in
+    power."""
+    best = least_fuel_at_power(engine, power_grid_w, n_speed)[1]
     best[0] = engine.idle_speed_rad_s
     return np.maximum.accumulate(best)
 
