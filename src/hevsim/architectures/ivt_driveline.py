@@ -57,13 +57,16 @@ def shaft_to_vehicle(x, u, p, tab, dx, aux, t_drive, fade_w):
     )
     f_brake = brake_force(p, x, v)
     f_res = f_roll + f_aero + f_grade + f_brake
-    t_c, t_loss, slip, t_out_max = ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w)
+    t_c, t_loss, slip, t_out_max, load = ivt_shaft_dynamics(
+        x, u, p, tab, dx, t_drive, f_res, fade_w, aux[L.A_IVT_LOAD]
+    )
     body_lags_and_audit(x, u, p, dx, v, f_roll, f_aero, f_grade, f_brake)
     aux[L.A_IVT_LOSS] = t_loss
     aux[L.A_CLUTCH_TORQUE] = t_c
     aux[L.A_SLIP_SPEED] = slip
     aux[L.A_OUTPUT_MAX_TORQUE] = t_out_max
     aux[L.A_RESISTANCE_FORCE] = f_res
+    aux[L.A_IVT_LOAD] = load
 
 
 @template(inline=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import layout as L
-from ..core.interp import clip, lookup1, lookup2, lookup2_row, row_line_y, sat_unit
+from ..core.interp import clip, lookup1, lookup2, lookup2_row, row_cell_line_y, sat_unit
 from ..core.jit import inline_kernel, kernel
 from .grids import grid_descriptor
 from .ivt import IvtLossMap, IvtParams
@@ -73,13 +73,15 @@ def ivt_loss_at(p, tab, ratio, t_out, w):
 
 
 @inline_kernel
-def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
+def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w, load_start):
     """Accelerations of the input shaft and the vehicle joined by the IVT and its clutch, under
     the net input-shaft torque ``t_drive`` [N m] and the resisting force ``f_res`` [N]; writes
     the two speed derivatives, the ratio and clutch lags and the driveline's audit terms.
+    ``load_start``: |T_c| / T_max(R) where the locked clutch's torque solve starts (the last
+    evaluation's: the same map cell nearly always, so one pass).
 
     Returns (clutch torque at the IVT output [N m], IVT loss torque [N m], slip [rad/s],
-    T_max(R) [N m]).
+    T_max(R) [N m], |T_c| / T_max(R)).
     """
     w = x[L.X_INPUT_SPEED]
     v = x[L.X_VEHICLE_SPEED]
@@ -96,7 +98,8 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
         # on the cell's line, moving on to the next cell when the solution leaves it.
         c_r = ratio * inv_j_in
         n0 = d_ratio * w + c_r * t_drive + k * f_res * inv_m_eq
-        tn = 0.0
+        tn = load_start
+        tn_new = tn
         t_c = 0.0
         t_loss = 0.0
         # the ratio half of the map lookup and the cell width are the same in every pass
@@ -105,10 +108,10 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
         inv_dtn = p[L.P_IVT_INV_DTN]
         dtn = 1.0 / inv_dtn
         for _ in range(4):
-            loss_at, slope, tn_lo, tn_hi = row_line_y(
+            loss_0, slope, tn_lo, tn_hi = row_cell_line_y(
                 tab, k_row, ny, ny_f, fx, tn0, inv_dtn, dtn, tn
             )
-            a0 = (loss_at - slope * tn) * fade_w  # loss at tn = 0 on this line
+            a0 = loss_0 * fade_w  # loss at tn = 0 on this cell's line
             b0 = slope * fade_w / t_out_max  # loss per N m of |T_c|
             rhs = n0 - c_r * a0
             sign = 1.0 if rhs >= 0.0 else -1.0
@@ -119,9 +122,11 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
             if tn_lo - 1e-12 <= tn_new <= tn_hi + 1e-12:
                 break
             tn = tn_new
+        load = tn_new
     else:
         t_c = clip(x[L.X_CLUTCH], 0.0, 1.0) * p[L.P_CLUTCH_CAPACITY] * u[L.U_SLIP_SIGN]
         t_loss = ivt_loss_at(p, tab, ratio, t_c, w)
+        load = load_start
     fd_loss_n_m = (1.0 - eta_fd) * abs(t_c)
     w_out = k * v
     slip = ratio * w - w_out
@@ -133,7 +138,7 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w):
     # locked, the slip is only integration drift, re-imposed at each communication point
     dx[L.X_E_CLUTCH_LOSS] = t_c * slip if u[L.U_CLUTCH_LOCKED] < 0.5 else 0.0
     dx[L.X_E_FINAL_DRIVE_LOSS] = fd_loss_n_m * w_out
-    return t_c, t_loss, slip, t_out_max
+    return t_c, t_loss, slip, t_out_max, load
 
 
 @kernel

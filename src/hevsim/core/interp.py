@@ -116,7 +116,7 @@ def lookup2_row(p, table, x0, inv_dx, x):
     """The ``x`` half of a bilinear lookup of 2-D table number ``table``: (index in ``tab`` of
     the first point of the grid row below ``x``, points per row ``ny`` as an integer and as a
     float, fraction ``fx`` of the way to the next row). Lookups of one table at one ``x``
-    share it (:func:`row_line_y`)."""
+    share it (:func:`row_cell_line_y`)."""
     base = L.P_TABLES + 3 * table
     off = int(p[base])
     nx_f = p[base + 1]
@@ -133,9 +133,13 @@ def lookup2_row(p, table, x0, inv_dx, x):
 
 
 @inline_kernel
-def row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, dy, y):
-    """:func:`lookup2_line_y` from the row half :func:`lookup2_row` (``k_row``, ``ny``,
-    ``ny_f``, ``fx``) and the ``y`` grid's spacing ``dy`` = 1 / ``inv_dy``."""
+def row_cell_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, dy, y):
+    """The bilinear table at the row position of :func:`lookup2_row` (``k_row``, ``ny``,
+    ``ny_f``, ``fx``) as a line in ``y`` over the grid cell holding ``y`` (``dy`` = 1 /
+    ``inv_dy``): returns (the line's value at ``y`` = 0, its slope d/dy, lower and upper ``y``
+    of the cell). Beyond the last grid point the slope is zero (the lookup clamps). The line
+    is the cell's, whatever ``y`` inside it asked: a solver that enters the cell from
+    anywhere gets the same numbers."""
     sy = (y - y0) * inv_dy
     if sy >= ny_f - 1.0:
         k = k_row + ny - 1
@@ -149,16 +153,7 @@ def row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, dy, y):
     hi = tab[IDX(k + 1)] + fx * (tab[IDX(k + ny + 1)] - tab[IDX(k + 1)])
     slope = (hi - lo) * inv_dy
     y_lo = y0 + j * dy
-    return lo + slope * (y - y_lo), slope, y_lo, y_lo + dy
-
-
-@inline_kernel
-def lookup2_line_y(tab, p, table, x0, inv_dx, y0, inv_dy, x, y):
-    """The bilinear table at ``x`` as a line in ``y`` over the grid cell holding ``y``:
-    returns (value at ``y``, slope d/dy, lower and upper ``y`` of the cell). Beyond the last
-    grid point the slope is zero (the lookup clamps)."""
-    k_row, ny, ny_f, fx = lookup2_row(p, table, x0, inv_dx, x)
-    return row_line_y(tab, k_row, ny, ny_f, fx, y0, inv_dy, 1.0 / inv_dy, y)
+    return lo - slope * y_lo, slope, y_lo, y_lo + dy
 
 
 @inline_kernel

@@ -99,7 +99,9 @@ A_ENGINE_HEAT = 19  # into the block
 A_RADIATOR_HEAT = 20  # out through the radiator
 A_ENGINE_AMBIENT_HEAT = 21  # out to ambient
 A_HEATER_CORE_HEAT = 22  # out to the cabin heater core
-N_AUX = 23
+# the locked IVT's torque solve (appended): where its next evaluation starts
+A_IVT_LOAD = 23  # |T_c| / T_max(R) of the last evaluation [-]
+N_AUX = 24
 
 # --- held inputs of the plant (actuator commands from the local controllers) ---
 U_THROTTLE = 0  # [-] 0..1
