@@ -93,6 +93,8 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w, load_start):
     t_out_max = ivt_max_output_torque(p, tab, ratio)
     d_ratio = (u[L.U_RATIO] - ratio) * p[L.P_INV_TAU_RATIO]
     if u[L.U_CLUTCH_LOCKED] > 0.5:
+        # one division by T_max(R) here, off the solve's chain, instead of two in each pass
+        inv_t_out_max = 1.0 / t_out_max
         # one degree of freedom. The loss depends on T_c through |T_c| / T_max (eqs. 3-4); the
         # bilinear map is a line in T_c within a grid cell, so solve the torque balance exactly
         # on the cell's line, moving on to the next cell when the solution leaves it.
@@ -112,13 +114,13 @@ def ivt_shaft_dynamics(x, u, p, tab, dx, t_drive, f_res, fade_w, load_start):
                 tab, k_row, ny, ny_f, fx, tn0, inv_dtn, dtn, tn
             )
             a0 = loss_0 * fade_w  # loss at tn = 0 on this cell's line
-            b0 = slope * fade_w / t_out_max  # loss per N m of |T_c|
+            b0 = slope * fade_w * inv_t_out_max  # loss per N m of |T_c|
             rhs = n0 - c_r * a0
             sign = 1.0 if rhs >= 0.0 else -1.0
             a = eta_fd if sign > 0.0 else 2.0 - eta_fd
             t_c = rhs / (k * k * a * inv_m_eq + ratio * c_r + c_r * b0 * sign)
             t_loss = a0 + b0 * abs(t_c)
-            tn_new = abs(t_c) / t_out_max
+            tn_new = abs(t_c) * inv_t_out_max
             if tn_lo - 1e-12 <= tn_new <= tn_hi + 1e-12:
                 break
             tn = tn_new

@@ -92,11 +92,14 @@ def driver_step(cs, v_ref, v, p, dt, tab, t):
         )
         if v_lead > v_ref:
             v_pid = v_lead
+    # the filter's constants first: their divisions need no state, so they run beside the
+    # error's arithmetic instead of after it (two divisions off the tick's critical path)
+    inv_dt = 1.0 / dt
+    filter_gain = dt / (p[L.P_DRV_DERIV_TAU] + dt)
     error_km_h = (v_pid - v) * 3.6
-    d_raw = (error_km_h - cs[L.C_DRV_E_PREV]) / dt
+    d_raw = (error_km_h - cs[L.C_DRV_E_PREV]) * inv_dt
     cs[L.C_DRV_E_PREV] = error_km_h
-    tau = p[L.P_DRV_DERIV_TAU]
-    cs[L.C_DRV_E_FILT] += (d_raw - cs[L.C_DRV_E_FILT]) * dt / (tau + dt)
+    cs[L.C_DRV_E_FILT] += (d_raw - cs[L.C_DRV_E_FILT]) * filter_gain
     d_err = cs[L.C_DRV_E_FILT]
 
     u_pi = p[L.P_DRV_KP_ACC] * error_km_h + cs[L.C_DRV_I_ACC]
