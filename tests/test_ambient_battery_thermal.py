@@ -34,8 +34,8 @@ from hevsim.vehicles import load_vehicle
 
 #: baseline FTP-75 fuel [kg] at the default ambient, as tests/test_paper_unchanged.py pins it
 #: (bit-identical to the build before the ambient became an input; moved since only with that
-#: file's pins, last with the stratified margin)
-BASELINE_FTP75_FUEL_KG = 1.3286697838582013
+#: file's pins, last with the rounding changes of issue 12's locked IVT solve and driver filter)
+BASELINE_FTP75_FUEL_KG = 1.3286697838582162
 #: ISA standard atmosphere at 1600 m [kPa]: 101.325 (1 - 2.25577e-5 h)^5.25588
 P_1600M_KPA = 101.325 * (1.0 - 2.25577e-5 * 1600.0) ** 5.25588
 R_AIR = 287.05  # [J/(kg K)]
