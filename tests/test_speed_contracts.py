@@ -84,3 +84,38 @@ def test_every_architecture_is_checked():
     assert {v.architecture_name for v in map(hevsim.load_vehicle, ONE_PER_ARCHITECTURE)} == (
         set(ARCHITECTURES)
     )
+
+
+@pytest.mark.parametrize("vehicle_name", ["baseline", "hev"])
+@pytest.mark.parametrize("throttle, fuel_on", [(0.45, 1.0), (0.9, 1.0), (0.0, 0.0)])
+def test_the_locked_ivt_solve_does_not_depend_on_where_it_starts(vehicle_name, throttle, fuel_on):
+    """The locked clutch's torque solve starts in the last evaluation's map cell
+    (``aux[A_IVT_LOAD]``) to take one pass instead of several: wherever it starts, the plant's
+    derivative and the load it keeps are the same to the last bit (driving and braking)."""
+    run = pack(hevsim.load_vehicle(vehicle_name), hevsim.load_cycle("FTP-75"), SimulationConfig())
+    arrays = new_run_arrays(run)
+    x = run.x0.copy()
+    u = arrays.u.copy()
+    k = run.p[L.P_FINAL_DRIVE_RATIO] * run.p[L.P_INV_WHEEL_RADIUS]
+    x[L.X_INPUT_SPEED] = 180.0
+    x[L.X_VEHICLE_SPEED] = 14.0
+    x[L.X_RATIO] = k * x[L.X_VEHICLE_SPEED] / x[L.X_INPUT_SPEED]
+    x[L.X_THROTTLE] = throttle
+    x[L.X_CLUTCH] = 1.0
+    u[L.U_CLUTCH_LOCKED] = 1.0
+    u[L.U_CLUTCH] = 1.0
+    u[L.U_RATIO] = x[L.X_RATIO]
+    u[L.U_FUEL_ON] = fuel_on
+    results = []
+    for load_start in (0.0, 0.05, 0.3, 0.7, 1.0, 3.0):
+        dx = np.zeros(L.N_STATES)
+        aux = np.zeros(L.N_STATES)
+        aux[L.A_IVT_LOAD] = load_start
+        run.kernels.plant_derivatives(x, u, run.p, run.tab, dx, aux)
+        results.append(
+            (dx.tobytes(), aux[L.A_IVT_LOAD], aux[L.A_CLUTCH_TORQUE], aux[L.A_OUTPUT_MAX_TORQUE])
+        )
+    assert all(r[:2] == results[0][:2] for r in results), [r[1:] for r in results]
+    _, load, t_c, t_out_max = results[0]
+    assert abs(t_c) > 1.0  # the clutch passes a torque: the solve did work
+    assert load == pytest.approx(abs(t_c) / t_out_max, rel=1e-12)
