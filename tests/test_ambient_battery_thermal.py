@@ -31,11 +31,11 @@ from hevsim.reports.run_plots import plot_run
 from hevsim.sim.config import Ambient, SimulationConfig
 from hevsim.sim.pack import pack
 from hevsim.vehicles import load_vehicle
+from test_paper_unchanged import PINNED
 
-#: baseline FTP-75 fuel [kg] at the default ambient, as tests/test_paper_unchanged.py pins it
-#: (bit-identical to the build before the ambient became an input; moved since only with that
-#: file's pins, last with the rounding changes of issue 12's locked IVT solve and driver filter)
-BASELINE_FTP75_FUEL_KG = 1.3286697838582162
+#: baseline FTP-75 fuel [kg] at the default ambient: tests/test_paper_unchanged.py's pin, exactly
+#: (bit-identical to the build before the ambient became an input; it moves only with that pin)
+BASELINE_FTP75_FUEL_KG = PINNED["baseline/ftp75"]["fuel_kg"]
 #: ISA standard atmosphere at 1600 m [kPa]: 101.325 (1 - 2.25577e-5 h)^5.25588
 P_1600M_KPA = 101.325 * (1.0 - 2.25577e-5 * 1600.0) ** 5.25588
 R_AIR = 287.05  # [J/(kg K)]
