@@ -177,9 +177,17 @@ def main() -> None:
     for tool in ("perf", "readelf", "objdump"):
         if shutil.which(tool) is None:
             sys.exit(f"profile_kernel.py needs {tool!r} on the PATH")
-    scratch = Path(tempfile.mkdtemp(prefix="hevsim-profile-")) if args.keep is None else args.keep
-    scratch.mkdir(parents=True, exist_ok=True)
-    modules = build_profiling_tree(scratch)
+    try:
+        if args.keep is None:
+            scratch = Path(tempfile.mkdtemp(prefix="hevsim-profile-"))
+        else:
+            scratch = args.keep
+            if scratch.exists() and any(scratch.iterdir()):
+                sys.exit(f"--keep {scratch}: the folder is not empty (give a new or empty one)")
+            scratch.mkdir(parents=True, exist_ok=True)
+        modules = build_profiling_tree(scratch)
+    except OSError as error:
+        sys.exit(f"profile_kernel.py: cannot write the scratch folder: {error}")
     out = scratch / "libraries"
     out.mkdir(exist_ok=True)
     env = {**os.environ, "PYTHONPATH": str(scratch / "src"), "NUMBA_NUM_THREADS": "1"}
@@ -238,6 +246,8 @@ def main() -> None:
         print(f"{100 * n / compiled:6.2f} %  {location:38s} {source_text(location)[:80]}")
     if args.keep is None:
         shutil.rmtree(scratch, ignore_errors=True)
+    else:
+        print(f"\nkept in {scratch}: src/ (the padded copy), perf.data, libraries/ (object code)")
 
 
 if __name__ == "__main__":
