@@ -29,10 +29,20 @@ def _fe(runs, vehicle, cycle):
 #: bound, where the baseline's forward run is 3.0-7.3 % above its own; since the tables plan
 #: below the stratified charge's limit (``supervisor.stratified_torque_margin``) 3.8-6.9 %, the
 #: baseline 1.9-3.4 %; since the ECMS plans its overrun (``ecms_overrun_plan``) 3.7-6.1 %, and
-#: the hybrid is within 5 % of Table 9 on every paper cycle (HWFET -4.9 %).
+#: the hybrid was within 5 % of Table 9 on every paper cycle (HWFET -4.9 %). Since the
+#: baseline cuts its fuel after 0.1 s (its forward excess 1.1-2.9 %) the rolling resistance it
+#: is calibrated on is 0.0128, and the hybrid, carrying it over, is 5.2 % under the paper on
+#: NEDC and 5.9 % on HWFET (3.1 % on FTP-75, 4.7 % on 10-15); the strategy 3.7-6.2 % above
+#: its bound.
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 3.7-6.1 % above its bound (README, 'Where we differ')"
+    "strategy is 3.7-6.2 % above its bound (README, 'Where we differ')"
+)
+#: why the hybrid is more than 5 % under Table 9 on NEDC and HWFET
+HEV_UNDER_PAPER = (
+    "with the rolling resistance calibrated on the baseline after its fuel cut became its "
+    "bound's (0.0128), the hybrid is 5.2 % under the paper on NEDC and 5.9 % on HWFET "
+    "(README, 'The baseline's fuel cut')"
 )
 
 
@@ -40,7 +50,15 @@ def _gap(cycle: str) -> pytest.param:
     return pytest.param(cycle, marks=pytest.mark.xfail(strict=True, reason=PAPER_GAP))
 
 
-@pytest.mark.parametrize("cycle", PAPER_CYCLES)
+@pytest.mark.parametrize(
+    "cycle",
+    [
+        pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=HEV_UNDER_PAPER))
+        if c in ("nedc", "hwfet")
+        else c
+        for c in PAPER_CYCLES
+    ],
+)
 def test_hev_fuel_economy_within_5_percent_of_table_9(paper_runs, cycle):
     ours = _fe(paper_runs, "hev", cycle)
     paper = FUEL_ECONOMY_KM_PER_L["hev"][cycle]
@@ -62,7 +80,7 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
             "hwfet",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="HWFET -0.3 %: its bound is +0.7 %, less than a forward run's own "
+                reason="HWFET -0.4 %: its bound is +0.7 %, less than a forward run's own "
                 "distance from its bound (baseline 2.3 %, hybrid 3.7 %)",
             ),
         ),

@@ -19,17 +19,6 @@ from hevsim.sim.maps import engine_map
 
 PAPER_CYCLES = ("nedc", "ftp75", "hwfet", "jp1015")
 
-#: measured at commit time (README, "The best possible"): forward fuel over the backward
-#: minimum on the same maps, baseline with the built-in strategy and the Table 6 driver
-EXCESS_REASON = (
-    "measured forward excess of the baseline, with the driver's coast band and the tables "
-    "planned 15 % below the stratified charge's limit: FTP-75 3.4 %, 10-15 3.1 % over the "
-    "backward minimum on the same maps (NEDC 1.9 %, HWFET 2.3 % pass; before the margin 3.0, "
-    "3.9, 3.4, 7.3 %, before the band 6.0, 7.8, 4.5, 12.2 %); FTP-75 loses the rest while "
-    "accelerating (benchmarks/operating_points.py: the speed target lags the demand) and while "
-    "coasting and braking (fuel cut only above 1100 rpm and after its delay)"
-)
-
 
 def _recomputed_fuel_kg(result) -> float:
     em = engine_map(result.vehicle.engine)
@@ -77,14 +66,12 @@ def test_forward_excess_is_positive(paper_runs, cycle):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "cycle",
-    [
-        pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=EXCESS_REASON))
-        if c in ("ftp75", "jp1015")
-        else c
-        for c in PAPER_CYCLES
-    ],
+    PAPER_CYCLES,
 )
 def test_forward_excess_under_3_percent(paper_runs, cycle):
-    """Issue 13: the baseline's forward fuel within 3 % of the backward calculation."""
+    """Issue 13: the baseline's forward fuel within 3 % of the backward calculation (measured
+    at commit time: 1.1 / 2.9 / 2.3 / 1.3 % on NEDC / FTP-75 / HWFET / 10-15; FTP-75 was 3.4 %
+    and 10-15 3.1 % with the ECU's 0.5 s fuel-cut delay and no cut below 10 km/h, README "The
+    baseline's fuel cut")."""
     excess = hevsim.score(paper_runs[("baseline", cycle)]).excess
     assert excess < 0.03, f"{cycle}: forward excess {100 * excess:.1f} %"

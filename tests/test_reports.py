@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 import hevsim
 from hevsim.components.battery import BatteryParams
 from hevsim.components.isa import IsaParams
+from hevsim.controllers.supervisor import STRATEGY_FIELDS
 from hevsim.cycles import DriveCycle
 from hevsim.errors import VehicleFileError
 from hevsim.reports import figures
@@ -215,6 +216,8 @@ def test_component_figures_use_the_vehicles_own_or_default_electric_parts(tmp_pa
         battery=BatteryParams(capacity_ah=8.0).model_dump(),
     )
     data["supervisor"]["strategy"] = "ecms"
+    for key in STRATEGY_FIELDS["baseline"]:  # the baseline strategy's own, refused by the ECMS
+        data["supervisor"].pop(key)
     data["accessory"]["kind"] = "electrical"
     data["powertrain"] = {"architecture": "p1_ivt"}
     hybrid = hevsim.VehicleConfig.model_validate(data)

@@ -147,6 +147,7 @@ def pack_brakes_fuel_cut_idle(sup, p) -> None:
     p[L.P_FUEL_CUT_SPEED] = sup.fuel_cut_speed_rpm * RAD_S_PER_RPM
     p[L.P_FUEL_RESUME_SPEED] = sup.fuel_resume_speed_rpm * RAD_S_PER_RPM
     p[L.P_FUEL_CUT_VEHICLE_SPEED] = sup.fuel_cut_min_vehicle_speed_km_h / 3.6
+    p[L.P_FUEL_CUT_DELAY] = sup.fuel_cut_delay_s
     p[L.P_IDLE_KP] = sup.idle_kp_n_m_per_rad_s
     p[L.P_IDLE_KI] = sup.idle_ki_n_m_per_rad
 

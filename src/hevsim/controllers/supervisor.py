@@ -31,7 +31,7 @@ HYBRID_ONLY_FIELDS = (
 )
 STRATEGY_FIELDS = {
     # the hybrid strategies cut fuel on every overrun (the ISA regenerates meanwhile)
-    "baseline": ("fuel_cut_min_vehicle_speed_km_h",),
+    "baseline": ("fuel_cut_min_vehicle_speed_km_h", "fuel_cut_delay_s"),
     "ecms": ("ecms_equivalence_factor", "ecms_soc_gain"),
     "rule_based": ("rule_charge_gain_n_m", "rule_assist_fraction"),
 }
@@ -63,6 +63,12 @@ class SupervisorParams(Params):
     )
     fuel_cut_min_vehicle_speed_km_h: float = Field(
         10.0, ge=0.0, le=200.0, description="[km/h] no fuel cut below this vehicle speed"
+    )
+    fuel_cut_delay_s: float = Field(
+        0.5,
+        ge=0.0,
+        le=10.0,
+        description="[s] the accelerator released this long before the overrun fuel cut",
     )
     idle_kp_n_m_per_rad_s: float = Field(2.0, ge=0.0, le=100.0, description="ECU idle control")
     idle_ki_n_m_per_rad: float = Field(10.0, ge=0.0, le=1000.0, description="ECU idle control")

@@ -12,8 +12,6 @@ from ..core import layout as L
 from ..core.interp import clip, lookup1, lookup_sliced
 from ..core.jit import inline_kernel, kernel
 
-#: overrun lasts this long before the fuel is cut (a dab of the brake does not cut it) [s]
-FUEL_CUT_DELAY_S = 0.5
 #: an accelerator below this counts as released for the fuel-cut delay [-]
 OVERRUN_PEDAL = 0.01
 
@@ -69,12 +67,13 @@ def write_requests(r, t_engine, ratio, t_brake, t_isa, fuel_on, engine_on, w_tar
 @kernel
 def fuel_cut_allowed(cs, p, w, brk):
     """Overrun fuel cut with hysteresis, so the fuel does not chatter: it starts once the
-    accelerator has been released for FUEL_CUT_DELAY_S and the
-    engine is above the fuel-cut speed (less 2 %); once on, it holds down to the resume speed,
-    where the ECU brings the fuel back."""
+    accelerator has been released for the vehicle's fuel-cut delay (``p[P_FUEL_CUT_DELAY]``;
+    a dab of the brake alone does not start it) and the engine is above the fuel-cut speed
+    (less 2 %); once on, it holds down to the resume speed, where the ECU brings the fuel
+    back."""
     if cs[L.C_FUEL_ON] < 0.5:
         return w > p[L.P_FUEL_RESUME_SPEED]
-    if cs[L.C_OVERRUN_TIMER] < FUEL_CUT_DELAY_S:
+    if cs[L.C_OVERRUN_TIMER] < p[L.P_FUEL_CUT_DELAY]:
         return False
     return w > 0.98 * p[L.P_FUEL_CUT_SPEED]
 

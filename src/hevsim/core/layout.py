@@ -310,8 +310,9 @@ P_BATT_COLD_K = 149  # below this cell temperature a hybrid keeps its engine run
 # cycle's grid) or on the distance driven [m] (P_AMBIENT_VARIES = 2)
 P_AMBIENT_X0 = 150
 P_AMBIENT_INV_DX = 151
+P_FUEL_CUT_DELAY = 152  # overrun lasts this long before the fuel is cut [s]
 # slots an architecture defines for itself (its own module names them, P_ARCH + i)
-P_ARCH = 152
+P_ARCH = 153
 N_ARCH_PARAMS = 32  # raised from 16 for the DCT and AMT, the power-split and the P2 hybrid
 # the lookup tables live in one flat array; for table M its offset and shape sit at
 # P_TABLES + 3 * M + (0, 1, 2)
