@@ -246,7 +246,7 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
         mode = L.MODE_IDLE
         if v > p[L.P_FUEL_CUT_VEHICLE_SPEED]:
             mode = L.MODE_OVERRUN
-            if fuel_cut_allowed(cs, p, w, brk):
+            if fuel_cut_allowed(cs, p, w):
                 fuel_on = 0.0
     write_requests(
         r,

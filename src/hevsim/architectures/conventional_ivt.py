@@ -129,7 +129,7 @@ def scu_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             # fuel cut once the ratio has brought the engine up to the fuel-cut speed; until
             # then it runs fuelled at no load while the vehicle pulls it up
             t_engine_req = 0.0
-            if fuel_cut_allowed(cs, p, w, brk):
+            if fuel_cut_allowed(cs, p, w):
                 fuel_on = 0.0
         else:
             mode = L.MODE_IDLE

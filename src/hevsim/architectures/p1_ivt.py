@@ -453,7 +453,7 @@ def scu_hybrid_step(r, cs, x, acc, brk, p, tab, grade, dt, status):
             # the ISA takes the torque step: no fuel-cut delay, down to the ECU's resume speed
             if w > p[L.P_FUEL_RESUME_SPEED] and not plan_fuelled:
                 fuel_on = 0.0
-        elif fuel_cut_allowed(cs, p, w, brk):
+        elif fuel_cut_allowed(cs, p, w):
             fuel_on = 0.0
         if regen:
             # wheel braking torque -> IVT output torque (power flows backwards: 2 - eta) -> input

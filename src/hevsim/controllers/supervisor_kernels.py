@@ -65,10 +65,10 @@ def write_requests(r, t_engine, ratio, t_brake, t_isa, fuel_on, engine_on, w_tar
 
 
 @kernel
-def fuel_cut_allowed(cs, p, w, brk):
+def fuel_cut_allowed(cs, p, w):
     """Overrun fuel cut with hysteresis, so the fuel does not chatter: it starts once the
     accelerator has been released for the vehicle's fuel-cut delay (``p[P_FUEL_CUT_DELAY]``;
-    a dab of the brake alone does not start it) and the engine is above the fuel-cut speed
+    the brake plays no part) and the engine, at ``w`` [rad/s], is above the fuel-cut speed
     (less 2 %); once on, it holds down to the resume speed, where the ECU brings the fuel
     back."""
     if cs[L.C_FUEL_ON] < 0.5:
