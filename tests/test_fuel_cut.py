@@ -9,7 +9,8 @@ import hevsim
 from hevsim.errors import VehicleFileError
 
 #: the baseline's fuel [kg] as ``tests/test_paper_unchanged.py`` pinned it before the delay
-#: became a field: the ECU's 0.5 s, no cut below 10 km/h, rolling resistance 0.0124
+#: became a field: the ECU's 0.5 s, no cut below 10 km/h, rolling resistance 0.0124. A change
+#: that moves the model on purpose drops this check (it proved the refactor), not re-pins it
 BEFORE_THE_FIELD_KG = {"nedc": 0.818873071452754, "jp1015": 0.3351323968198586}
 
 
