@@ -2,7 +2,8 @@
 fuel per phase of each cycle (standstill, traction, coast/brake: the sign of the wheel force
 the cycle needs), and for the hybrid the ISA's electrical energy per phase, forward against
 the bound, and the hybrid's coast-and-brake fuel on the steps where the bound stops the engine,
-fuels it or cuts its fuel. Prints one table per vehicle; run with
+fuels it or cuts its fuel, and the hybrid against the bound that pays for its starts
+(``OptimalSettings.paid_starts``). Prints one table per vehicle; run with
 ``python benchmarks/forward_excess.py``.
 """
 
@@ -19,7 +20,7 @@ from hevsim.controllers.optimal_kernels import (
     MODE_OFF,
     wheel_output_torque,
 )
-from hevsim.optimal import optimal
+from hevsim.optimal import OptimalSettings, optimal
 from hevsim.optimal.dp import _steps
 from hevsim.sim.pack import pack
 
@@ -49,6 +50,12 @@ def per_phase(t_u, phase, time_s, signal):
     """Integral of a logged signal over each 1 s step, summed per phase."""
     step = per_step(t_u, time_s, signal)
     return [float(step[phase == i].sum()) for i in range(3)]
+
+
+def free_starts(b):
+    """Engine starts of a bound's trace: stopped steps followed by running ones."""
+    stopped = b["engine_mode"].astype(int) == MODE_OFF
+    return int(np.sum(stopped[:-1] & ~stopped[1:]))
 
 
 def coast_by_bound_mode(t_u, phase, r, b):
@@ -109,6 +116,21 @@ def main() -> None:
                 print(
                     "          coast+brake fuel [g] where the bound's engine is "
                     + coast_by_bound_mode(t_u, phase, r, b)
+                )
+                started = time.perf_counter()
+                paid = optimal(
+                    vehicle,
+                    cycle,
+                    initial_soc=r.summary.get("soc_initial"),
+                    final_soc=r.summary.get("soc_final"),
+                    settings=OptimalSettings(paid_starts=True),
+                )
+                ps = paid.summary
+                print(
+                    f"          starts paid ({ps['engine_start_energy_j']:.0f} J each): bound "
+                    f"{1000 * ps['fuel_kg']:.1f} g, {ps['engine_starts']} starts against "
+                    f"{free_starts(b)} free; forward +{100 * (total_f / ps['fuel_kg'] - 1):.1f} "
+                    f"% above it; {time.perf_counter() - started:.2f} s"
                 )
 
 

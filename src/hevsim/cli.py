@@ -585,6 +585,12 @@ def optimal(
         None, "--final-soc", help="SOC to end at (default: the initial SOC, charge-sustaining)"
     ),
     soc_step: float = typer.Option(0.0005, "--soc-step", help="SOC grid step [-]"),
+    paid_starts: bool = typer.Option(
+        False,
+        "--paid-starts",
+        help="p1_ivt: every engine start draws the input shaft's kinetic energy at the start "
+        "speed from the battery (the engine's state joins the SOC in the recursion)",
+    ),
     out: Path | None = typer.Option(None, "--out", help="save the trace: .csv or .npz"),
     plot: Path | None = typer.Option(None, "--plot", help="write the bound's figure (PNG)"),
     as_json: bool = typer.Option(False, "--json", help="print the summary as JSON"),
@@ -602,7 +608,10 @@ def optimal(
 
             raise ConfigurationError(f"--soc-step {soc_step:g}: expected 0 < step <= 0.05")
         bound = solve(
-            vehicle, cycle, final_soc=final_soc, settings=OptimalSettings(soc_step=soc_step)
+            vehicle,
+            cycle,
+            final_soc=final_soc,
+            settings=OptimalSettings(soc_step=soc_step, paid_starts=paid_starts),
         )
     except (HevsimError, ValueError) as exc:
         _fail(exc)

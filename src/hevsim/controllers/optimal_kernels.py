@@ -17,10 +17,13 @@ candidate engine speed ``w``. What is left to choose at each step:
   the battery terminal power of the internal-resistance model (coulombic efficiency on
   charge), and the cost of the step is the fuel table read at that power less the electrical
   accessory's. Cost-to-go is minimised backwards from the final SOC node.
+* ``dp_backward_starts`` (``OptimalSettings.paid_starts``): the engine's state (running or
+  stopped) joins the SOC, and a start draws the input shaft's kinetic energy at the start
+  speed from the battery: the least a start from rest can cost.
 
 Not modelled, so the bound is optimistic where the forward plant pays for them: the input
-shaft's inertia (engine-speed changes), the actuators' lags, engine start energy and the
-battery's polarisation lag.
+shaft's inertia (engine-speed changes), the actuators' lags, engine start energy (beyond that
+least cost, and only when paid starts are asked for) and the battery's polarisation lag.
 """
 
 from __future__ import annotations
@@ -186,7 +189,21 @@ def chain_point(fuel, dec, k, p0, inv_dp, cand, prev_ok, prev_p, prev_f, pe, f_e
 
 @kernel
 def step_fuel_tables(
-    p, tab, v_mean, accel, sin_g, cos_g, w_grid, n_isa, has_isa, p0, inv_dp, fuel, dec, effort
+    p,
+    tab,
+    v_mean,
+    accel,
+    sin_g,
+    cos_g,
+    w_grid,
+    n_isa,
+    has_isa,
+    allow_off,
+    p0,
+    inv_dp,
+    fuel,
+    dec,
+    effort,
 ):
     """Least fuel rate [kg/s] at each ISA electrical power node of every step, and the
     decisions that give it (see the module docstring).
@@ -195,6 +212,8 @@ def step_fuel_tables(
     [N m], engine torque [N m], mode), filled here (``fuel`` inf where infeasible). A step that
     no candidate can drive (beyond the powertrain) is driven at the largest fraction of its
     wheel demand that is feasible; ``effort[k]`` holds that fraction (1 where feasible).
+    ``allow_off`` 0 leaves the stopped engine out (the tables of a running engine, for the
+    recursion that pays for starts).
     """
     n_steps, n_p = fuel.shape
     k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
@@ -213,7 +232,7 @@ def step_fuel_tables(
             clear_row(fuel, dec, k, 3)
             p_hi = -INF
             braking = t_c_need <= 0.0
-            if braking and has_isa:
+            if braking and has_isa and allow_off:
                 # engine stopped, clutch open: the brakes do everything
                 p_hi = 0.0
                 _deposit(fuel, dec, k, p0, inv_dp, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, MODE_OFF)
@@ -450,3 +469,124 @@ def bev_backward(p, tab, v_mean, accel, sin_g, cos_g, soc0, dt, soc, t_m, p_el, 
         current = (ocv - np.sqrt(disc)) / (2.0 * r)
         rate = current if current >= 0.0 else current * eta_c
         soc[i + 1] = soc[i] - rate * dt / cap
+
+
+@inline_kernel
+def next_cost(cost_a, cost_b, k, soc0, inv_ds, soc):
+    """The lesser cost-to-go of two engine states at step ``k`` and ``soc``."""
+    a = interp_cost(cost_a, k, soc0, inv_ds, soc)
+    b = interp_cost(cost_b, k, soc0, inv_ds, soc)
+    return a if a < b else b
+
+
+@kernel
+def dp_backward_starts(fuel, fuel_off, dsoc_tab, shift, soc0, ds, dt, on, off, start):
+    """The recursion of :func:`dp_backward` with the engine's state beside the SOC, so that a
+    start costs what cranking draws from the battery: ``on[k, i]``, ``off[k, i]`` and
+    ``start[k, i]`` [kg] are the least fuel to the end from SOC node ``i`` with the engine
+    running through step ``k`` (the tables ``fuel``), stopped through it (``fuel_off``: inf
+    where the engine cannot be stopped), or started at its beginning (as running, the battery
+    drawing ``shift`` power nodes more). Stopping is free; a running engine goes on running or
+    stops, a stopped one stays stopped or starts."""
+    n_steps, n_p = fuel.shape
+    n_soc = on.shape[1]
+    inv_ds = 1.0 / ds
+    for k in range(n_steps - 1, -1, -1):
+        for i in range(n_soc):
+            soc = soc0 + i * ds
+            best_on = INF
+            best_start = INF
+            best_off = INF
+            for n in range(n_p):
+                f = fuel[k, n]
+                if f < INF:
+                    d = dsoc_tab[i, n]
+                    if d == d:
+                        c = f * dt + next_cost(on, off, k + 1, soc0, inv_ds, soc + d)
+                        if c < best_on:
+                            best_on = c
+                    if n + shift < n_p:
+                        d = dsoc_tab[i, n + shift]
+                        if d == d:
+                            c = f * dt + next_cost(on, off, k + 1, soc0, inv_ds, soc + d)
+                            if c < best_start:
+                                best_start = c
+                f = fuel_off[k, n]
+                if f < INF:
+                    d = dsoc_tab[i, n]
+                    if d == d:
+                        c = f * dt + next_cost(off, start, k + 1, soc0, inv_ds, soc + d)
+                        if c < best_off:
+                            best_off = c
+            on[k, i] = best_on
+            start[k, i] = best_start
+            off[k, i] = best_off
+
+
+@kernel
+def dp_forward_starts(
+    p,
+    tab,
+    fuel,
+    fuel_off,
+    on,
+    off,
+    start,
+    soc0,
+    ds,
+    p0,
+    dp,
+    p_acc_elec,
+    e_start,
+    dt,
+    soc_start,
+    soc,
+    node,
+    state,
+):
+    """The optimal trajectory of :func:`dp_backward_starts` read forwards: fills ``soc``
+    [n_steps + 1], ``node`` [n_steps] (the power node of the table in use) and ``state``
+    [n_steps] (0 stopped, 1 running, 2 started at the step's beginning, its crank energy
+    ``e_start`` [J] drawn in the step). The engine's state before the first step is free.
+    Returns False if some step had no feasible control."""
+    n_steps, n_p = fuel.shape
+    inv_ds = 1.0 / ds
+    soc[0] = soc_start
+    ok = True
+    running = interp_cost(on, 0, soc0, inv_ds, soc_start) <= interp_cost(
+        off, 0, soc0, inv_ds, soc_start
+    )
+    for k in range(n_steps):
+        best = INF
+        best_n = 0
+        best_d = 0.0
+        best_state = 1 if running else 2
+        extra = 0.0 if running else e_start / dt
+        for n in range(n_p):
+            f = fuel[k, n]
+            if f < INF:
+                d = soc_change(p, tab, soc[k], p0 + n * dp + p_acc_elec + extra, dt)
+                if d == d:
+                    c = f * dt + next_cost(on, off, k + 1, soc0, inv_ds, soc[k] + d)
+                    if c < best:
+                        best = c
+                        best_n = n
+                        best_d = d
+                        best_state = 1 if running else 2
+            f = fuel_off[k, n]
+            if f < INF:
+                d = soc_change(p, tab, soc[k], p0 + n * dp + p_acc_elec, dt)
+                if d == d:
+                    c = f * dt + next_cost(off, start, k + 1, soc0, inv_ds, soc[k] + d)
+                    if c < best:
+                        best = c
+                        best_n = n
+                        best_d = d
+                        best_state = 0
+        if best == INF:
+            ok = False
+        node[k] = best_n
+        state[k] = best_state
+        running = best_state != 0
+        soc[k + 1] = soc[k] + best_d
+    return ok

@@ -46,9 +46,12 @@ from ..controllers.optimal_kernels import (
     MODE_FUELLED,
     MODE_OFF,
     dp_backward,
+    dp_backward_starts,
     dp_forward,
+    dp_forward_starts,
     soc_change_table,
     step_fuel_tables,
+    wheel_output_torque,
 )
 from ..core import layout as L
 from ..cycles import DriveCycle, load_cycle
@@ -95,6 +98,12 @@ class OptimalSettings:
     shift_cost_kg : float
         fuel [kg] a gear change of a stepped gearbox costs in its recursion (default 0: the
         bound; a positive cost gives a gear sequence with fewer shifts, for a replay)
+    paid_starts : bool
+        ``p1_ivt``: the engine's state (running or stopped, its clutch open) joins the SOC in
+        the recursion, and every start draws from the battery the kinetic energy of the input
+        shaft at the engine's start speed, ``J w_start^2 / 2``: the least a start from rest can
+        cost (no friction, no loss), so the bound stays a bound. Default False: starts are
+        free (README, "The best possible")
     """
 
     soc_step: float = 0.0005
@@ -104,6 +113,7 @@ class OptimalSettings:
     power_step_w: float = 100.0
     soc_window: float = 0.15
     shift_cost_kg: float = 0.0
+    paid_starts: bool = False
 
 
 @dataclass
@@ -154,6 +164,14 @@ class OptimalResult:
             ]
         if "gear_changes" in s:
             rows.append(("gear changes", f"{s['gear_changes']:.0f}", ""))
+        if "engine_starts" in s:
+            rows.append(
+                (
+                    "engine starts, each paid",
+                    f"{s['engine_starts']:.0f} x {s['engine_start_energy_j']:.0f}",
+                    "J",
+                )
+            )
         if "battery_terminal_kwh" in s:
             rows += [
                 ("battery energy, terminal", f"{s['battery_terminal_kwh']:.3f}", "kWh"),
@@ -335,12 +353,22 @@ def _engine_bound(
     dec = np.zeros((n_steps, n_p, 4))
     effort = np.ones(n_steps)
     step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, w_grid, settings.n_isa_torque,
-                     1 if has_isa else 0, p0, inv_dp, fuel, dec, effort)  # fmt: skip
+                     1 if has_isa else 0, 1, p0, inv_dp, fuel, dec, effort)  # fmt: skip
+    paid = has_isa and settings.paid_starts
+    if paid:
+        # the running engine's tables alone; the stopped engine is the recursion's other state
+        step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, w_grid, settings.n_isa_torque,
+                         1, 0, p0, inv_dp, fuel, dec, np.ones(n_steps))  # fmt: skip
     w_best, t_isa_best, t_e_best = dec[..., 0], dec[..., 1], dec[..., 2]
     mode_best = dec[..., 3].astype(np.int64)
 
     k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
     summary: dict[str, Any] = {"infeasible_steps": int(np.sum(effort < 1.0))}
+    if paid:
+        return _paid_starts_bound(
+            vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
+            t_u, v, v_mean, accel, sin_g, cos_g, summary,
+        )  # fmt: skip
     if not has_isa:
         node = np.zeros(n_steps, dtype=np.int64)
         fuel_k = fuel[:, 0]
@@ -375,9 +403,9 @@ def _engine_bound(
     return data, summary
 
 
-def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc):
-    """The SOC-state recursion and the optimal trajectory read forwards from it."""
-    dt = settings.dt_s
+def _soc_grid(vehicle, settings, initial_soc, final_soc):
+    """(start SOC, end SOC, first node, nodes, nodes below the end SOC) of the recursion's
+    grid, which passes through the final SOC exactly."""
     ds = settings.soc_step
     bt = vehicle.battery or vehicle.traction_battery
     soc_start = vehicle.initial_soc if initial_soc is None else float(initial_soc)
@@ -388,11 +416,108 @@ def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc)
         raise ConfigurationError(
             f"final_soc = {soc_end:g} is outside the battery's SOC window [{lo:g}, {hi:g}]"
         )
-    # the grid passes through the final SOC exactly
     n_below = int(math.floor((soc_end - lo) / ds + 1e-9))
     n_above = int(math.floor((hi - soc_end) / ds + 1e-9))
-    soc0 = soc_end - n_below * ds
-    n_soc = n_below + n_above + 1
+    return soc_start, soc_end, soc_end - n_below * ds, n_below + n_above + 1, n_below
+
+
+def _reachable(vehicle, cost_kg, soc_start, soc_end):
+    """``cost_kg``, the recursion's least fuel from the start SOC, or a clear error where no
+    control reaches the end SOC."""
+    if not math.isfinite(cost_kg):
+        raise ConfigurationError(
+            f"no strategy of {vehicle.name!r} can end this cycle at SOC {soc_end:g} from "
+            f"{soc_start:g} within the battery's limits"
+        )
+    return cost_kg
+
+
+def _paid_starts_bound(
+    vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
+    t_u, v, v_mean, accel, sin_g, cos_g, summary,
+):  # fmt: skip
+    """The P1 bound with the engine's state in the recursion and every start paid from the
+    battery (:attr:`OptimalSettings.paid_starts`)."""
+    dt = settings.dt_s
+    ds = settings.soc_step
+    soc_start, soc_end, soc0, n_soc, n_below = _soc_grid(vehicle, settings, initial_soc, final_soc)
+    e_start = 0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
+    n_steps, n_p = fuel.shape
+    dp_w = 1.0 / inv_dp
+    shift = int(round(e_start / (dt * dp_w)))
+    # the stopped engine, where the wheels need braking (the brakes give it all): no fuel, the
+    # ISA idle (the battery feeds the accessory alone)
+    fuel_off = np.full((n_steps, n_p), np.inf)
+    braking = np.array(
+        [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
+         for k in range(n_steps)]
+    )  # fmt: skip
+    fuel_off[braking, int(round(-p0 * inv_dp))] = 0.0
+    p_acc = p[L.P_ACCESSORY_ELEC_POWER]
+    dsoc_tab = np.empty((n_soc, n_p))
+    soc_change_table(p, tab, soc0, ds, p0, dp_w, p_acc, dt, dsoc_tab)
+    on = np.full((n_steps + 1, n_soc), np.inf)
+    on[n_steps, n_below:] = 0.0  # charge-sustaining: end at or above the final SOC
+    off = on.copy()
+    start = on.copy()
+    dp_backward_starts(fuel, fuel_off, dsoc_tab, shift, soc0, ds, dt, on, off, start)
+    grid = soc0 + ds * np.arange(n_soc)
+    start_cost = _reachable(
+        vehicle,
+        min(float(np.interp(soc_start, grid, on[0])), float(np.interp(soc_start, grid, off[0]))),
+        soc_start,
+        soc_end,
+    )
+    soc = np.empty(n_steps + 1)
+    node = np.empty(n_steps, dtype=np.int64)
+    state = np.empty(n_steps, dtype=np.int64)
+    dp_forward_starts(p, tab, fuel, fuel_off, on, off, start, soc0, ds, p0, dp_w, p_acc,
+                      e_start, dt, soc_start, soc, node, state)  # fmt: skip
+    rows = np.arange(n_steps)
+    running = state != 0
+    at = node
+    fuel_k = np.where(running, fuel[rows, at], fuel_off[rows, at])
+    crank_w = np.where(state == 2, e_start / dt, 0.0)
+    p_el = p0 + node * dp_w + crank_w
+    mode = np.where(running, dec[rows, at, 3].astype(np.int64), MODE_OFF)
+    w = np.where(running, dec[rows, at, 0], 0.0)
+    k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
+    data = {
+        "time_s": t_u,
+        "vehicle_speed_m_s": v,
+        "fuel_rate_kg_s": fuel_k,
+        "engine_speed_rad_s": w,
+        "engine_torque_n_m": np.where(running, dec[rows, at, 2], 0.0),
+        "isa_torque_n_m": np.where(running, dec[rows, at, 1], 0.0),
+        "isa_electrical_power_w": p_el,
+        "battery_power_w": p_el + p_acc,
+        "engine_mode": mode.astype(float),
+        "ratio": np.where(w > 0, k_fd * v_mean / np.maximum(w, 1e-9), 0.0),
+        "effort": effort,
+        "soc": soc,
+    }
+    summary.update(
+        soc_initial=float(soc[0]),
+        soc_final=float(soc[-1]),
+        soc_min=float(soc.min()),
+        soc_max=float(soc.max()),
+        soc_step=ds,
+        soc_nodes=n_soc,
+        dp_fuel_kg=start_cost,
+        regenerated_kwh=float(-np.sum(np.minimum(p_el, 0.0)) * dt / J_PER_KWH),
+        engine_starts=int(np.sum(state == 2)),
+        engine_start_energy_j=e_start,
+        fuel_kg=float(np.sum(fuel_k) * dt),
+        engine_fuelled_time_s=float(np.sum(mode == MODE_FUELLED) * dt),
+    )
+    return data, summary
+
+
+def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc):
+    """The SOC-state recursion and the optimal trajectory read forwards from it."""
+    dt = settings.dt_s
+    ds = settings.soc_step
+    soc_start, soc_end, soc0, n_soc, n_below = _soc_grid(vehicle, settings, initial_soc, final_soc)
     p_acc = p[L.P_ACCESSORY_ELEC_POWER]
     dp_w = 1.0 / inv_dp
     n_steps, n_p = fuel.shape
@@ -403,12 +528,10 @@ def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc)
     dp_backward(fuel, dsoc_tab, soc0, ds, dt, cost)
     soc = np.empty(n_steps + 1)
     node = np.empty(n_steps, dtype=np.int64)
-    start_cost = float(np.interp(soc_start, soc0 + ds * np.arange(n_soc), cost[0]))
-    if not math.isfinite(start_cost):
-        raise ConfigurationError(
-            f"no strategy of {vehicle.name!r} can end this cycle at SOC {soc_end:g} from "
-            f"{soc_start:g} within the battery's limits"
-        )
+    start_cost = _reachable(
+        vehicle, float(np.interp(soc_start, soc0 + ds * np.arange(n_soc), cost[0])), soc_start,
+        soc_end,
+    )  # fmt: skip
     dp_forward(p, tab, fuel, cost, soc0, ds, p0, dp_w, p_acc, dt, soc_start, soc, node)
     rows = np.arange(n_steps)
     fuel_k = fuel[rows, node]

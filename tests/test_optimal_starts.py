@@ -1,0 +1,147 @@
+"""The P1 bound that pays for engine starts (``OptimalSettings.paid_starts``): its recursion
+against brute force, its trace against its own summary, and still a bound of the forward
+run."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import hevsim
+from hevsim import cli
+from hevsim.components.isa_kernels import machine_loss_power
+from hevsim.controllers.optimal_kernels import MODE_OFF, dp_backward_starts, soc_change
+from hevsim.core import layout as L
+from hevsim.optimal import OptimalSettings, optimal
+from hevsim.sim.pack import pack
+
+PAID = OptimalSettings(paid_starts=True)
+
+
+def test_recursion_equals_brute_force():
+    """On a synthetic problem where every control moves the SOC by whole nodes (so reading the
+    cost-to-go between nodes is exact), the recursion with the engine's state is the best of
+    every sequence of stops, starts and running controls: a start draws ``shift`` more power
+    nodes in its step, stopping is free, the engine may stop only where ``off_ok``."""
+    rng = np.random.default_rng(17)
+    n_steps, n_p, n_soc = 6, 5, 11
+    ds = 0.01
+    fuel = rng.uniform(0.1, 1.0, (n_steps, n_p))
+    fuel[2, 4] = np.inf
+    off_ok = np.array([True, False, True, True, False, True])
+    moves = np.array([2, 1, 0, -1, -2])  # more power drawn, lower SOC
+    n_zero, shift = 2, 1
+    dsoc = np.tile(moves * ds, (n_soc, 1)).astype(float)
+    i_start = i_end = 5
+    on = np.full((n_steps + 1, n_soc), np.inf)
+    on[n_steps, i_end:] = 0.0
+    off = on.copy()
+    start = on.copy()
+    fuel_off = np.full((n_steps, n_p), np.inf)
+    fuel_off[off_ok, n_zero] = 0.0
+    dp_backward_starts(fuel, fuel_off, dsoc, shift, 0.5, ds, 1.0, on, off, start)
+
+    best = np.inf
+    choices = [-1, *range(n_p)]  # -1: stopped
+    for seq in itertools.product(choices, repeat=n_steps):
+        i, total, running = i_start, 0.0, None
+        for k, n in enumerate(seq):
+            if n < 0:
+                if not off_ok[k]:
+                    total = np.inf
+                    break
+                i += moves[n_zero]
+                running = False
+            else:
+                node = n if running in (None, True) else n + shift
+                if node >= n_p:
+                    total = np.inf
+                    break
+                i += moves[node]
+                total += fuel[k, n]
+                running = True
+            if not 0 <= i < n_soc:
+                total = np.inf
+                break
+        if i >= i_end:
+            best = min(best, total)
+    assert np.isfinite(best)
+    assert min(on[0, i_start], off[0, i_start]) == pytest.approx(best, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def town():
+    """The HEV on 10-15, forward, and its bound with free and with paid starts, from the
+    run's own start and end SOC."""
+    vehicle = hevsim.load_vehicle("hev")
+    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
+    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
+    return (
+        vehicle,
+        run,
+        optimal(vehicle, "jp1015", **ends),
+        optimal(vehicle, "jp1015", settings=PAID, **ends),
+    )
+
+
+def test_paid_starts_cost_fuel_and_stay_below_the_forward_run(town):
+    vehicle, run, free, paid = town
+    s = paid.summary
+    # the start price: the input shaft's kinetic energy at the engine's start speed
+    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
+    assert s["engine_start_energy_j"] == pytest.approx(
+        0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
+    )
+    assert s["engine_start_energy_j"] > 500.0
+    assert s["engine_starts"] > 0
+    # paying for starts can only cost: any paid trajectory is one the free bound may drive
+    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
+    # and it is still a bound of the forward run, which pays more for each start
+    forward_kg = float(run["fuel_mass_kg"][-1])
+    assert s["fuel_kg"] < forward_kg
+    # the trace is the cost
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    assert 0.0 <= s["soc_final"] - run.summary["soc_final"] < 2e-3
+
+
+def test_the_trace_pays_each_start_from_the_battery(town):
+    """Every stopped-to-running step of the trace is a start counted in the summary, and its
+    ISA power carries the start's energy over the step; a stopped engine turns nothing."""
+    _, _, _, paid = town
+    mode = paid["engine_mode"].astype(int)
+    stopped = mode == MODE_OFF
+    starts = np.flatnonzero(stopped[:-1] & ~stopped[1:]) + 1
+    assert len(starts) == paid.summary["engine_starts"]
+    assert np.all(paid["engine_speed_rad_s"][stopped] == 0.0)
+    assert np.all(paid["isa_electrical_power_w"][stopped] == 0.0)
+    # the start's ISA power is the running engine's ISA power plus the price over the step
+    dt = paid.summary["dt_s"]
+    price_w = paid.summary["engine_start_energy_j"] / dt
+    packed = pack(paid.vehicle, paid.cycle, hevsim.SimulationConfig())
+    p, tab = packed.p, packed.tab
+    w = paid["engine_speed_rad_s"][starts]
+    t_isa = paid["isa_torque_n_m"][starts]
+    running_w = np.array(
+        [t * x + machine_loss_power(p, tab, x, t) for t, x in zip(t_isa, w, strict=True)]
+    )
+    extra_w = paid["isa_electrical_power_w"][starts] - running_w
+    assert np.all(np.abs(extra_w - price_w) < 0.25 * price_w)
+    # the battery's power moved the SOC, start energy included
+    soc = paid["soc"]
+    p_batt = paid["battery_power_w"]
+    step = np.array([soc_change(p, tab, soc[k], p_batt[k], dt) for k in range(len(p_batt))])
+    assert np.allclose(np.diff(soc), step, rtol=1e-9, atol=1e-12)
+
+
+def test_hevsim_optimal_paid_starts():
+    result = CliRunner().invoke(cli.app, ["optimal", "hev", "jp1015", "--paid-starts", "--json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["engine_starts"] > 0
+    assert doc["engine_start_energy_j"] > 0.0
+    table = CliRunner().invoke(cli.app, ["optimal", "hev", "jp1015", "--paid-starts"])
+    assert "engine starts, each paid" in table.stdout
