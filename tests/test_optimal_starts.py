@@ -145,3 +145,32 @@ def test_hevsim_optimal_paid_starts():
     assert doc["engine_start_energy_j"] > 0.0
     table = CliRunner().invoke(cli.app, ["optimal", "hev", "jp1015", "--paid-starts"])
     assert "engine starts, each paid" in table.stdout
+
+
+@pytest.mark.parametrize("name", ["baseline", "prius", "explorer_hev", "cx5_at"])
+def test_other_architectures_refuse_paid_starts(name):
+    """Paid starts are the P1's and the series bound's: any other architecture says so rather
+    than ignore the setting."""
+    with pytest.raises(hevsim.errors.ConfigurationError, match="p1_ivt and series only"):
+        optimal(name, "jp1015", settings=PAID)
+
+
+def test_the_series_bound_pays_its_genset_starts():
+    """The series hybrid's genset: with starts paid its bound costs at least the free one,
+    each start is counted once (the trace's own count agrees) and draws the genset shaft's
+    kinetic energy at its start speed from the battery; still below the forward run."""
+    vehicle = hevsim.load_vehicle("note_epower")
+    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
+    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
+    free = optimal(vehicle, "jp1015", **ends)
+    paid = optimal(vehicle, "jp1015", settings=PAID, **ends)
+    s = paid.summary
+    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
+    assert s["engine_start_energy_j"] == pytest.approx(
+        0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
+    )
+    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
+    assert s["fuel_kg"] < float(run["fuel_mass_kg"][-1])
+    assert s["engine_starts"] <= free.summary["genset_starts"]
+    assert s["genset_starts"] == s["engine_starts"]
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)

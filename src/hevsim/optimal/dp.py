@@ -73,6 +73,9 @@ SUPPORTED = (
     "conventional_at",
 )
 
+#: architectures whose bound can pay for its engine starts (OptimalSettings.paid_starts)
+PAID_STARTS = ("p1_ivt", "series")
+
 MODE_NAMES = {MODE_OFF: "off", MODE_FUELLED: "fuelled", MODE_FUEL_CUT: "fuel cut"}
 
 
@@ -99,11 +102,12 @@ class OptimalSettings:
         fuel [kg] a gear change of a stepped gearbox costs in its recursion (default 0: the
         bound; a positive cost gives a gear sequence with fewer shifts, for a replay)
     paid_starts : bool
-        ``p1_ivt``: the engine's state (running or stopped, its clutch open) joins the SOC in
-        the recursion, and every start draws from the battery the kinetic energy of the input
-        shaft at the engine's start speed, ``J w_start^2 / 2``: the least a start from rest can
-        cost (no friction, no loss), so the bound stays a bound. Default False: starts are
-        free (README, "The best possible")
+        ``p1_ivt`` and ``series`` (other architectures refuse it): the engine's state
+        (running or stopped) joins the SOC in the recursion, and every start draws from the
+        battery the kinetic energy of the engine's shaft at its start speed,
+        ``J w_start^2 / 2``: the least a start from rest can cost (no friction, no loss), so
+        the bound stays a bound. Default False: starts are free (README, "The best
+        possible")
     """
 
     soc_step: float = 0.0005
@@ -281,6 +285,12 @@ def optimal(
             f"hevsim optimal: architecture {arch!r} of {the_vehicle.name!r} has no bound yet; "
             f"supported: {', '.join(SUPPORTED)}"
         )
+    if settings.paid_starts and arch not in PAID_STARTS:
+        raise ConfigurationError(
+            f"hevsim optimal: paid starts (--paid-starts, OptimalSettings.paid_starts) are "
+            f"modelled for {' and '.join(PAID_STARTS)} only, not for {arch!r} of "
+            f"{the_vehicle.name!r}"
+        )
     run = pack(the_vehicle, the_cycle, SimulationConfig())
     p, tab = run.p, run.tab
     t_u, v, v_mean, accel, sin_g, cos_g = _steps(the_cycle, settings.dt_s)
@@ -432,12 +442,13 @@ def _reachable(vehicle, cost_kg, soc_start, soc_end):
     return cost_kg
 
 
-def _paid_starts_bound(
-    vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
-    t_u, v, v_mean, accel, sin_g, cos_g, summary,
-):  # fmt: skip
-    """The P1 bound with the engine's state in the recursion and every start paid from the
-    battery (:attr:`OptimalSettings.paid_starts`)."""
+def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc):
+    """The SOC recursion with the engine's state beside it (:attr:`OptimalSettings.paid_starts`):
+    ``fuel`` the running engine's tables, ``fuel_off`` the stopped engine's (inf where it
+    cannot stop), both over the battery's power less the accessory's; every start draws the
+    engine shaft's kinetic energy at its start speed from the battery. Returns (SOC, node,
+    state: 0 stopped, 1 running, 2 started; fuel rate, power less the accessory's with the
+    starts' energy, battery power, summary)."""
     dt = settings.dt_s
     ds = settings.soc_step
     soc_start, soc_end, soc0, n_soc, n_below = _soc_grid(vehicle, settings, initial_soc, final_soc)
@@ -445,14 +456,6 @@ def _paid_starts_bound(
     n_steps, n_p = fuel.shape
     dp_w = 1.0 / inv_dp
     shift = int(round(e_start / (dt * dp_w)))
-    # the stopped engine, where the wheels need braking (the brakes give it all): no fuel, the
-    # ISA idle (the battery feeds the accessory alone)
-    fuel_off = np.full((n_steps, n_p), np.inf)
-    braking = np.array(
-        [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
-         for k in range(n_steps)]
-    )  # fmt: skip
-    fuel_off[braking, int(round(-p0 * inv_dp))] = 0.0
     p_acc = p[L.P_ACCESSORY_ELEC_POWER]
     dsoc_tab = np.empty((n_soc, n_p))
     soc_change_table(p, tab, soc0, ds, p0, dp_w, p_acc, dt, dsoc_tab)
@@ -474,42 +477,63 @@ def _paid_starts_bound(
     dp_forward_starts(p, tab, fuel, fuel_off, on, off, start, soc0, ds, p0, dp_w, p_acc,
                       e_start, dt, soc_start, soc, node, state)  # fmt: skip
     rows = np.arange(n_steps)
+    fuel_k = np.where(state != 0, fuel[rows, node], fuel_off[rows, node])
+    p_el = p0 + node * dp_w + np.where(state == 2, e_start / dt, 0.0)
+    info = {
+        "soc_initial": float(soc[0]),
+        "soc_final": float(soc[-1]),
+        "soc_min": float(soc.min()),
+        "soc_max": float(soc.max()),
+        "soc_step": ds,
+        "soc_nodes": n_soc,
+        "dp_fuel_kg": start_cost,
+        "engine_starts": int(np.sum(state == 2)),
+        "engine_start_energy_j": e_start,
+        "fuel_kg": float(np.sum(fuel_k) * dt),
+    }
+    return soc, node, state, fuel_k, p_el, p_el + p_acc, info
+
+
+def _paid_starts_bound(
+    vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
+    t_u, v, v_mean, accel, sin_g, cos_g, summary,
+):  # fmt: skip
+    """The P1 bound with the engine's state in the recursion and every start paid from the
+    battery (:attr:`OptimalSettings.paid_starts`)."""
+    n_steps, n_p = fuel.shape
+    # the stopped engine, where the wheels need braking (the brakes give it all): no fuel, the
+    # ISA idle (the battery feeds the accessory alone)
+    fuel_off = np.full((n_steps, n_p), np.inf)
+    braking = np.array(
+        [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
+         for k in range(n_steps)]
+    )  # fmt: skip
+    fuel_off[braking, int(round(-p0 * inv_dp))] = 0.0
+    soc, node, state, fuel_k, p_el, p_batt, info = _starts_dp(
+        vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc
+    )
+    rows = np.arange(n_steps)
     running = state != 0
-    at = node
-    fuel_k = np.where(running, fuel[rows, at], fuel_off[rows, at])
-    crank_w = np.where(state == 2, e_start / dt, 0.0)
-    p_el = p0 + node * dp_w + crank_w
-    mode = np.where(running, dec[rows, at, 3].astype(np.int64), MODE_OFF)
-    w = np.where(running, dec[rows, at, 0], 0.0)
+    mode = np.where(running, dec[rows, node, 3].astype(np.int64), MODE_OFF)
+    w = np.where(running, dec[rows, node, 0], 0.0)
     k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
     data = {
         "time_s": t_u,
         "vehicle_speed_m_s": v,
         "fuel_rate_kg_s": fuel_k,
         "engine_speed_rad_s": w,
-        "engine_torque_n_m": np.where(running, dec[rows, at, 2], 0.0),
-        "isa_torque_n_m": np.where(running, dec[rows, at, 1], 0.0),
+        "engine_torque_n_m": np.where(running, dec[rows, node, 2], 0.0),
+        "isa_torque_n_m": np.where(running, dec[rows, node, 1], 0.0),
         "isa_electrical_power_w": p_el,
-        "battery_power_w": p_el + p_acc,
+        "battery_power_w": p_batt,
         "engine_mode": mode.astype(float),
         "ratio": np.where(w > 0, k_fd * v_mean / np.maximum(w, 1e-9), 0.0),
         "effort": effort,
         "soc": soc,
     }
-    summary.update(
-        soc_initial=float(soc[0]),
-        soc_final=float(soc[-1]),
-        soc_min=float(soc.min()),
-        soc_max=float(soc.max()),
-        soc_step=ds,
-        soc_nodes=n_soc,
-        dp_fuel_kg=start_cost,
-        regenerated_kwh=float(-np.sum(np.minimum(p_el, 0.0)) * dt / J_PER_KWH),
-        engine_starts=int(np.sum(state == 2)),
-        engine_start_energy_j=e_start,
-        fuel_kg=float(np.sum(fuel_k) * dt),
-        engine_fuelled_time_s=float(np.sum(mode == MODE_FUELLED) * dt),
-    )
+    summary.update(info)
+    summary["regenerated_kwh"] = float(-np.sum(np.minimum(p_el, 0.0)) * settings.dt_s / J_PER_KWH)
+    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * settings.dt_s)
     return data, summary
 
 
@@ -577,12 +601,21 @@ def _series_bound(
     on = (p_gen > 0.5 * dp_w) & (p_gen <= line.max_power_w)
     fuel = np.where(on, np.interp(p_gen, line.power_grid_w, line.fuel_rate_kg_s), np.inf)
     off = np.abs(p_gen) <= 0.5 * dp_w
-    fuel[off] = 0.0
-    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
-        vehicle, run.p, run.tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
-    )
     rows = np.arange(len(v_mean))
-    gen_w = np.where(off[rows, node], 0.0, p_gen[rows, node])
+    if settings.paid_starts:
+        # the running genset's nodes and the stopped genset's apart: a start is paid
+        fuel_off = np.where(off, 0.0, np.inf)
+        soc, node, state, fuel_k, p_el, p_batt, soc_info = _starts_dp(
+            vehicle, run.p, run.tab, fuel, fuel_off, p0, 1.0 / dp_w, settings, initial_soc,
+            final_soc,
+        )  # fmt: skip
+        gen_w = np.where(state == 0, 0.0, p_gen[rows, node])
+    else:
+        fuel[off] = 0.0
+        soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+            vehicle, run.p, run.tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+        )
+        gen_w = np.where(off[rows, node], 0.0, p_gen[rows, node])
     running = gen_w > 0.0
     dt = settings.dt_s
     data = {
@@ -608,7 +641,7 @@ def _series_bound(
     summary["engine_fuelled_time_s"] = float(np.sum(running) * dt)
     summary["regenerated_kwh"] = float(-np.sum(np.minimum(p_motor, 0.0)) * dt / J_PER_KWH)
     summary["genset_starts"] = int(np.sum(np.diff(running.astype(int)) > 0) + int(running[0]))
-    summary["infeasible_steps"] = int(np.sum(~np.any(np.isfinite(fuel), axis=1)))
+    summary["infeasible_steps"] = int(np.sum(~np.any(np.isfinite(fuel) | off, axis=1)))
     return data, summary
 
 
