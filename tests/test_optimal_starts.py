@@ -174,3 +174,15 @@ def test_the_series_bound_pays_its_genset_starts():
     assert s["engine_starts"] <= free.summary["genset_starts"]
     assert s["genset_starts"] == s["engine_starts"]
     assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+
+
+def test_a_run_scores_against_the_bound_that_pays_for_starts(town):
+    """``hevsim.score`` with paid starts: the same run, a higher bound, a smaller distance, and
+    the label says which bound it is."""
+    _, run, _, _ = town
+    free = hevsim.score(run)
+    paid = hevsim.score(run, settings=OptimalSettings(soc_step=0.001, paid_starts=True))
+    assert paid.bound > free.bound
+    assert 0.0 < paid.excess < free.excess
+    assert paid.label.endswith("of optimal (starts paid)")
+    assert free.label.endswith("of optimal")

@@ -50,8 +50,10 @@ class Score:
 
     @property
     def label(self) -> str:
-        """``"within 7.3 % of optimal"``."""
-        return f"within {100.0 * self.excess:.1f} % of optimal"
+        """``"within 7.3 % of optimal"`` (``"... (starts paid)"`` against a bound that pays for
+        its engine starts, :attr:`OptimalSettings.paid_starts`)."""
+        paid = " (starts paid)" if self.optimal.settings.paid_starts else ""
+        return f"within {100.0 * self.excess:.1f} % of optimal{paid}"
 
 
 def score(result, *, settings: OptimalSettings | None = None, record: bool = False) -> Score:
