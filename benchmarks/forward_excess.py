@@ -52,6 +52,17 @@ def per_phase(t_u, phase, time_s, signal):
     return [float(step[phase == i].sum()) for i in range(3)]
 
 
+def bound_of(run, settings=None):
+    """The bound of a run's vehicle and cycle between the run's own start and end SOC."""
+    return optimal(
+        run.vehicle,
+        run.cycle,
+        initial_soc=run.summary.get("soc_initial"),
+        final_soc=run.summary.get("soc_final"),
+        settings=settings,
+    )
+
+
 def free_starts(b):
     """Engine starts of a bound's trace: stopped steps followed by running ones."""
     stopped = b["engine_mode"].astype(int) == MODE_OFF
@@ -83,12 +94,7 @@ def main() -> None:
             cycle = hevsim.load_cycle(c)
             r = hevsim.simulate(vehicle, cycle)
             started = time.perf_counter()
-            b = optimal(
-                vehicle,
-                cycle,
-                initial_soc=r.summary.get("soc_initial"),
-                final_soc=r.summary.get("soc_final"),
-            )
+            b = bound_of(r)
             wall = time.perf_counter() - started
             t_u, phase = phases(vehicle, cycle)
             fwd = per_phase(t_u, phase, r.time_s, np.asarray(r["fuel_rate_kg_s"]))
@@ -118,13 +124,7 @@ def main() -> None:
                     + coast_by_bound_mode(t_u, phase, r, b)
                 )
                 started = time.perf_counter()
-                paid = optimal(
-                    vehicle,
-                    cycle,
-                    initial_soc=r.summary.get("soc_initial"),
-                    final_soc=r.summary.get("soc_final"),
-                    settings=OptimalSettings(paid_starts=True),
-                )
+                paid = bound_of(r, OptimalSettings(paid_starts=True))
                 ps = paid.summary
                 print(
                     f"          starts paid ({ps['engine_start_energy_j']:.0f} J each): bound "

@@ -431,6 +431,19 @@ def _soc_grid(vehicle, settings, initial_soc, final_soc):
     return soc_start, soc_end, soc_end - n_below * ds, n_below + n_above + 1, n_below
 
 
+def _soc_info(soc, ds, n_soc, dp_fuel_kg):
+    """The summary's SOC figures of a recursion's trajectory."""
+    return {
+        "soc_initial": float(soc[0]),
+        "soc_final": float(soc[-1]),
+        "soc_min": float(soc.min()),
+        "soc_max": float(soc.max()),
+        "soc_step": ds,
+        "soc_nodes": n_soc,
+        "dp_fuel_kg": dp_fuel_kg,
+    }
+
+
 def _reachable(vehicle, cost_kg, soc_start, soc_end):
     """``cost_kg``, the recursion's least fuel from the start SOC, or a clear error where no
     control reaches the end SOC."""
@@ -480,13 +493,7 @@ def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_so
     fuel_k = np.where(state != 0, fuel[rows, node], fuel_off[rows, node])
     p_el = p0 + node * dp_w + np.where(state == 2, e_start / dt, 0.0)
     info = {
-        "soc_initial": float(soc[0]),
-        "soc_final": float(soc[-1]),
-        "soc_min": float(soc.min()),
-        "soc_max": float(soc.max()),
-        "soc_step": ds,
-        "soc_nodes": n_soc,
-        "dp_fuel_kg": start_cost,
+        **_soc_info(soc, ds, n_soc, start_cost),
         "engine_starts": int(np.sum(state == 2)),
         "engine_start_energy_j": e_start,
         "fuel_kg": float(np.sum(fuel_k) * dt),
@@ -562,13 +569,7 @@ def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc)
     p_el = p0 + node * dp_w
     p_batt = p_el + p_acc
     info = {
-        "soc_initial": float(soc[0]),
-        "soc_final": float(soc[-1]),
-        "soc_min": float(soc.min()),
-        "soc_max": float(soc.max()),
-        "soc_step": ds,
-        "soc_nodes": n_soc,
-        "dp_fuel_kg": start_cost,
+        **_soc_info(soc, ds, n_soc, start_cost),
         "regenerated_kwh": float(-np.sum(np.minimum(p_el, 0.0)) * dt / J_PER_KWH),
     }
     return soc, node, fuel_k, p_el, p_batt, info
