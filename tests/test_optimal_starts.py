@@ -147,11 +147,11 @@ def test_hevsim_optimal_paid_starts():
     assert "engine starts, each paid" in table.stdout
 
 
-@pytest.mark.parametrize("name", ["baseline", "prius", "explorer_hev", "cx5_at"])
+@pytest.mark.parametrize("name", ["baseline", "prius", "cx5_at", "bev"])
 def test_other_architectures_refuse_paid_starts(name):
-    """Paid starts are the P1's and the series bound's: any other architecture says so rather
-    than ignore the setting."""
-    with pytest.raises(hevsim.errors.ConfigurationError, match="p1_ivt and series only"):
+    """Paid starts are the P1's, the series' and the P2's bounds': any other architecture says
+    so rather than ignore the setting."""
+    with pytest.raises(hevsim.errors.ConfigurationError, match="p1_ivt, series, p2_at only"):
         optimal(name, "jp1015", settings=PAID)
 
 
@@ -186,3 +186,27 @@ def test_a_run_scores_against_the_bound_that_pays_for_starts(town):
     assert 0.0 < paid.excess < free.excess
     assert paid.label.endswith("of optimal (starts paid)")
     assert free.label.endswith("of optimal")
+
+
+def test_the_p2_bound_pays_its_engine_starts():
+    """The P2 hybrid: the engine's own inertia (K0 open) at its start speed, per start; the
+    bound at or above the free one and below the forward run; its stopped steps are electric
+    (engine still), its starts counted in the trace."""
+    from hevsim.components.k0_clutch_kernels import P_ENGINE_INERTIA
+
+    vehicle = hevsim.load_vehicle("explorer_hev")
+    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
+    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
+    free = optimal(vehicle, "jp1015", **ends)
+    paid = optimal(vehicle, "jp1015", settings=PAID, **ends)
+    s = paid.summary
+    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
+    assert s["engine_start_energy_j"] == pytest.approx(
+        0.5 * p[P_ENGINE_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
+    )
+    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
+    assert s["fuel_kg"] < float(run["fuel_mass_kg"][-1])
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    stopped = paid["engine_mode"].astype(int) == MODE_OFF
+    assert np.all(paid["engine_speed_rad_s"][stopped] == 0.0)
+    assert int(np.sum(stopped[:-1] & ~stopped[1:])) == s["engine_starts"] > 0

@@ -83,14 +83,15 @@ def machine_point(p, tab, w, t_m, cand, row):
 @kernel
 def p2_step_fuel_tables(
     p, tab, v_mean, accel, sin_g, cos_g, w_max_e, w_max_m, n_t, p0, inv_dp, fuel, dec, effort,
-    cand,
+    cand, modes,
 ):  # fmt: skip
     """Least fuel rate [kg/s] at each machine electrical-power node of every step of the P2
     hybrid, and its decisions (``dec[k, i]``: gear, shaft speed, engine torque, machine torque,
     mode); ``w_max_e``, ``w_max_m`` the engine's and the machine's top speeds [rad/s], ``n_t``
     engine torques from zero to full load. ``cand`` is scratch [2, N_DECISIONS]. A step no
     control can drive is driven at the largest fraction of its demand that is feasible
-    (``effort[k]``)."""
+    (``effort[k]``). ``modes``: 1 electric only (K0 open, engine stopped; a step it cannot
+    drive stays infeasible), 2 the engine turning only (K0 closed), 3 both."""
     n_steps, n_p = fuel.shape
     k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
     idle = p[L.P_IDLE_SPEED]
@@ -111,13 +112,13 @@ def p2_step_fuel_tables(
                 cand[0, D_GEAR] = gear
                 cand[0, D_SHAFT_SPEED] = w
                 # K0 open, engine stopped: electric
-                pe = machine_point(p, tab, w, t_shaft, cand, 0)
+                pe = machine_point(p, tab, w, t_shaft, cand, 0) if modes & 1 else np.nan
                 if pe == pe:
                     cand[0, D_ENGINE_TORQUE] = 0.0
                     cand[0, D_MODE] = MODE_OFF
                     p_hi = max(p_hi, pe)
                     deposit_segment(fuel, dec, k, p0, inv_dp, pe, pe, 0.0, 0.0, cand)
-                if w < idle or w > w_max_e:
+                if w < idle or w > w_max_e or not modes & 2:
                     continue
                 t_acc = accessory_torque(p, w, 1.0)
                 # K0 closed, fuel cut: the machine drags the engine
@@ -147,7 +148,7 @@ def p2_step_fuel_tables(
                     prev_p, prev_f = chain_point(fuel, dec, k, p0, inv_dp, cand, prev_ok,
                                                  prev_p, prev_f, pe, f_e)  # fmt: skip
                     prev_ok = True
-            if p_hi > -INF and row_any_finite(fuel, k):
+            if (p_hi > -INF and row_any_finite(fuel, k)) or modes == 1:
                 break
             scale *= 0.95
         effort[k] = scale

@@ -74,7 +74,7 @@ SUPPORTED = (
 )
 
 #: architectures whose bound can pay for its engine starts (OptimalSettings.paid_starts)
-PAID_STARTS = ("p1_ivt", "series")
+PAID_STARTS = ("p1_ivt", "series", "p2_at")
 
 MODE_NAMES = {MODE_OFF: "off", MODE_FUELLED: "fuelled", MODE_FUEL_CUT: "fuel cut"}
 
@@ -102,11 +102,11 @@ class OptimalSettings:
         fuel [kg] a gear change of a stepped gearbox costs in its recursion (default 0: the
         bound; a positive cost gives a gear sequence with fewer shifts, for a replay)
     paid_starts : bool
-        ``p1_ivt`` and ``series`` (other architectures refuse it): the engine's state
+        ``p1_ivt``, ``series`` and ``p2_at`` (the power split refuses it): the engine's state
         (running or stopped) joins the SOC in the recursion, and every start draws from the
-        battery the kinetic energy of the engine's shaft at its start speed,
-        ``J w_start^2 / 2``: the least a start from rest can cost (no friction, no loss), so
-        the bound stays a bound. Default False: starts are free (README, "The best
+        battery the kinetic energy of the engine's shaft at its start speed
+        (:func:`start_energy_j`): the least a start from rest can cost (no friction, no
+        loss), so the bound stays a bound. Default False: starts are free (README, "The best
         possible")
     """
 
@@ -288,7 +288,7 @@ def optimal(
     if settings.paid_starts and arch not in PAID_STARTS:
         raise ConfigurationError(
             f"hevsim optimal: paid starts (--paid-starts, OptimalSettings.paid_starts) are "
-            f"modelled for {' and '.join(PAID_STARTS)} only, not for {arch!r} of "
+            f"modelled for {', '.join(PAID_STARTS)} only, not for {arch!r} of "
             f"{the_vehicle.name!r}"
         )
     run = pack(the_vehicle, the_cycle, SimulationConfig())
@@ -455,17 +455,31 @@ def _reachable(vehicle, cost_kg, soc_start, soc_end):
     return cost_kg
 
 
+def start_energy_j(arch: str, p) -> float:
+    """What a start costs the bound with paid starts [J]: the kinetic energy of the shaft the
+    engine turns at its start speed, ``J w_start^2 / 2`` (``p1_ivt``: engine, flywheel, ISA and
+    the IVT's input; ``series``: engine and generator; ``p2_at``: the engine alone, K0 open).
+    The least a start from rest can cost: no friction, no machine or battery loss."""
+    if arch == "p2_at":
+        from ..components.k0_clutch_kernels import P_ENGINE_INERTIA
+
+        inertia = p[P_ENGINE_INERTIA]
+    else:
+        inertia = p[L.P_INPUT_INERTIA]
+    return 0.5 * inertia * p[L.P_ENGINE_START_SPEED] ** 2
+
+
 def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc):
     """The SOC recursion with the engine's state beside it (:attr:`OptimalSettings.paid_starts`):
     ``fuel`` the running engine's tables, ``fuel_off`` the stopped engine's (inf where it
-    cannot stop), both over the battery's power less the accessory's; every start draws the
-    engine shaft's kinetic energy at its start speed from the battery. Returns (SOC, node,
-    state: 0 stopped, 1 running, 2 started; fuel rate, power less the accessory's with the
-    starts' energy, battery power, summary)."""
+    cannot stop), both over the battery's power less the accessory's; every start draws
+    :func:`start_energy_j` from the battery. Returns (SOC, node, state: 0 stopped, 1 running,
+    2 started; fuel rate, power less the accessory's with the starts' energy, battery power,
+    summary)."""
     dt = settings.dt_s
     ds = settings.soc_step
     soc_start, soc_end, soc0, n_soc, n_below = _soc_grid(vehicle, settings, initial_soc, final_soc)
-    e_start = 0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
+    e_start = start_energy_j(vehicle.architecture.name, p)
     n_steps, n_p = fuel.shape
     dp_w = 1.0 / inv_dp
     shift = int(round(e_start / (dt * dp_w)))
@@ -497,6 +511,7 @@ def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_so
         "engine_starts": int(np.sum(state == 2)),
         "engine_start_energy_j": e_start,
         "fuel_kg": float(np.sum(fuel_k) * dt),
+        "regenerated_kwh": float(-np.sum(np.minimum(p_el, 0.0)) * dt / J_PER_KWH),
     }
     return soc, node, state, fuel_k, p_el, p_el + p_acc, info
 
@@ -539,7 +554,6 @@ def _paid_starts_bound(
         "soc": soc,
     }
     summary.update(info)
-    summary["regenerated_kwh"] = float(-np.sum(np.minimum(p_el, 0.0)) * settings.dt_s / J_PER_KWH)
     summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * settings.dt_s)
     return data, summary
 
@@ -665,9 +679,11 @@ def _battery_power_range(p, tab, lo, hi):
 
 def _tabled_bound(vehicle, run, n_steps, n_decisions, fill, settings, initial_soc, final_soc):
     """The bound of an architecture whose per-step fuel tables run over the machines'
-    electrical power: ``fill(p0, inv_dp, fuel, dec, effort, cand)`` fills them (a grid through
-    0 W spanning what the battery can take and give with the accessory's share), then the SOC
-    recursion. Returns the chosen decisions per step, the common trace and the summary."""
+    electrical power: ``fill(p0, inv_dp, fuel, dec, effort, cand, modes)`` fills them (a grid
+    through 0 W spanning what the battery can take and give with the accessory's share; modes
+    1 the engine stopped, 2 turning, 3 both), then the SOC recursion, with the engine's state
+    in it when its starts are paid. Returns the chosen decisions per step, the common trace and
+    the summary."""
     p, tab = run.p, run.tab
     bt = vehicle.battery
     p_dis, p_chg = _battery_power_range(p, tab, bt.soc_min, bt.soc_max)
@@ -679,10 +695,23 @@ def _tabled_bound(vehicle, run, n_steps, n_decisions, fill, settings, initial_so
     fuel = np.empty((n_steps, n_p))
     dec = np.zeros((n_steps, n_p, n_decisions))
     effort = np.ones(n_steps)
-    fill(p0, 1.0 / dp_w, fuel, dec, effort, np.zeros((2, n_decisions)))
-    soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
-        vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
-    )
+    cand = np.zeros((2, n_decisions))
+    rows = np.arange(n_steps)
+    if settings.paid_starts:
+        fill(p0, 1.0 / dp_w, fuel, dec, effort, cand, 2)
+        fuel_off = np.empty((n_steps, n_p))
+        dec_off = np.zeros((n_steps, n_p, n_decisions))
+        fill(p0, 1.0 / dp_w, fuel_off, dec_off, np.ones(n_steps), cand, 1)
+        soc, node, state, fuel_k, p_el, p_batt, soc_info = _starts_dp(
+            vehicle, p, tab, fuel, fuel_off, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+        )
+        chosen = np.where((state == 0)[:, None], dec_off[rows, node], dec[rows, node])
+    else:
+        fill(p0, 1.0 / dp_w, fuel, dec, effort, cand, 3)
+        soc, node, fuel_k, p_el, p_batt, soc_info = _soc_dp(
+            vehicle, p, tab, fuel, p0, 1.0 / dp_w, settings, initial_soc, final_soc
+        )
+        chosen = dec[rows, node]
     trace = {
         "soc": soc,
         "fuel_rate_kg_s": fuel_k,
@@ -693,7 +722,7 @@ def _tabled_bound(vehicle, run, n_steps, n_decisions, fill, settings, initial_so
     summary: dict[str, Any] = dict(soc_info)
     summary["fuel_kg"] = float(np.sum(fuel_k) * settings.dt_s)
     summary["infeasible_steps"] = int(np.sum(effort < 1.0))
-    return dec[np.arange(n_steps), node], trace, summary
+    return chosen, trace, summary
 
 
 def _engine_trace(mode, speed, torque, dt, summary):
@@ -714,10 +743,11 @@ def _p2_bound(vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initi
 
     p, tab = run.p, run.tab
 
-    def fill(p0, inv_dp, fuel, dec, effort, cand):
+    def fill(p0, inv_dp, fuel, dec, effort, cand, modes):
         K.p2_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g,
                               run.engine_map.max_speed_rad_s, run.isa_map.max_speed_rad_s,
-                              P2_ENGINE_TORQUES, p0, inv_dp, fuel, dec, effort, cand)  # fmt: skip
+                              P2_ENGINE_TORQUES, p0, inv_dp, fuel, dec, effort, cand,
+                              modes)  # fmt: skip
 
     d, trace, summary = _tabled_bound(
         vehicle, run, len(v_mean), K.N_DECISIONS, fill, settings, initial_soc, final_soc
@@ -742,7 +772,7 @@ def _split_bound(
 
     p, tab = run.p, run.tab
 
-    def fill(p0, inv_dp, fuel, dec, effort, cand):
+    def fill(p0, inv_dp, fuel, dec, effort, cand, modes):  # modes: 3 (paid starts refused)
         K.split_step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g,
                                  run.engine_map.max_speed_rad_s, SPLIT_ENGINE_SPEEDS,
                                  SPLIT_ENGINE_TORQUES, p0, inv_dp, fuel, dec, effort,
