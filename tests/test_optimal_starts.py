@@ -73,45 +73,51 @@ def test_recursion_equals_brute_force():
     assert min(on[0, i_start], off[0, i_start]) == pytest.approx(best, rel=1e-12)
 
 
+def bounds_beside_a_run(name, cycle="jp1015"):
+    """A vehicle's forward run on ``cycle`` and its bounds with free and with paid starts,
+    both from the run's own start and end SOC: (vehicle, run, free, paid, packed p)."""
+    vehicle = hevsim.load_vehicle(name)
+    run = hevsim.simulate(vehicle, cycle, {"soc_correction": "none"})
+    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
+    free = optimal(vehicle, cycle, **ends)
+    paid = optimal(vehicle, cycle, settings=PAID, **ends)
+    p = pack(vehicle, hevsim.load_cycle(cycle), hevsim.SimulationConfig()).p
+    return vehicle, run, free, paid, p
+
+
+def assert_a_dearer_bound_still_below_the_run(run, free, paid):
+    """Paying for starts can only cost (any paid trajectory is one the free bound may
+    drive); the result is still a bound of the forward run, which pays more for each start;
+    its trace is its cost."""
+    s = paid.summary
+    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
+    assert s["fuel_kg"] < float(run["fuel_mass_kg"][-1])
+    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+
+
 @pytest.fixture(scope="module")
 def town():
-    """The HEV on 10-15, forward, and its bound with free and with paid starts, from the
-    run's own start and end SOC."""
-    vehicle = hevsim.load_vehicle("hev")
-    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
-    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
-    return (
-        vehicle,
-        run,
-        optimal(vehicle, "jp1015", **ends),
-        optimal(vehicle, "jp1015", settings=PAID, **ends),
-    )
+    """The HEV on 10-15, forward, and its bound with free and with paid starts."""
+    return bounds_beside_a_run("hev")
 
 
 def test_paid_starts_cost_fuel_and_stay_below_the_forward_run(town):
-    vehicle, run, free, paid = town
+    _, run, free, paid, p = town
     s = paid.summary
     # the start price: the input shaft's kinetic energy at the engine's start speed
-    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
     assert s["engine_start_energy_j"] == pytest.approx(
         0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
     )
     assert s["engine_start_energy_j"] > 500.0
     assert s["engine_starts"] > 0
-    # paying for starts can only cost: any paid trajectory is one the free bound may drive
-    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
-    # and it is still a bound of the forward run, which pays more for each start
-    forward_kg = float(run["fuel_mass_kg"][-1])
-    assert s["fuel_kg"] < forward_kg
-    # the trace is the cost
-    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    assert_a_dearer_bound_still_below_the_run(run, free, paid)
     assert 0.0 <= s["soc_final"] - run.summary["soc_final"] < 2e-3
 
 
 def test_the_trace_pays_each_start_from_the_battery(town):
     """Every stopped-to-running step of the trace is a start counted in the summary, and its
     ISA power carries the start's energy over the step; a stopped engine turns nothing."""
-    _, _, _, paid = town
+    _, _, _, paid, _ = town
     mode = paid["engine_mode"].astype(int)
     stopped = mode == MODE_OFF
     starts = np.flatnonzero(stopped[:-1] & ~stopped[1:]) + 1
@@ -159,27 +165,20 @@ def test_the_series_bound_pays_its_genset_starts():
     """The series hybrid's genset: with starts paid its bound costs at least the free one,
     each start is counted once (the trace's own count agrees) and draws the genset shaft's
     kinetic energy at its start speed from the battery; still below the forward run."""
-    vehicle = hevsim.load_vehicle("note_epower")
-    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
-    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
-    free = optimal(vehicle, "jp1015", **ends)
-    paid = optimal(vehicle, "jp1015", settings=PAID, **ends)
+    _, run, free, paid, p = bounds_beside_a_run("note_epower")
     s = paid.summary
-    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
     assert s["engine_start_energy_j"] == pytest.approx(
         0.5 * p[L.P_INPUT_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
     )
-    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
-    assert s["fuel_kg"] < float(run["fuel_mass_kg"][-1])
+    assert_a_dearer_bound_still_below_the_run(run, free, paid)
     assert s["engine_starts"] <= free.summary["genset_starts"]
     assert s["genset_starts"] == s["engine_starts"]
-    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
 
 
 def test_a_run_scores_against_the_bound_that_pays_for_starts(town):
     """``hevsim.score`` with paid starts: the same run, a higher bound, a smaller distance, and
     the label says which bound it is."""
-    _, run, _, _ = town
+    _, run, _, _, _ = town
     free = hevsim.score(run)
     paid = hevsim.score(run, settings=OptimalSettings(soc_step=0.001, paid_starts=True))
     assert paid.bound > free.bound
@@ -194,19 +193,12 @@ def test_the_p2_bound_pays_its_engine_starts():
     (engine still), its starts counted in the trace."""
     from hevsim.components.k0_clutch_kernels import P_ENGINE_INERTIA
 
-    vehicle = hevsim.load_vehicle("explorer_hev")
-    run = hevsim.simulate(vehicle, "jp1015", {"soc_correction": "none"})
-    ends = {"initial_soc": run.summary["soc_initial"], "final_soc": run.summary["soc_final"]}
-    free = optimal(vehicle, "jp1015", **ends)
-    paid = optimal(vehicle, "jp1015", settings=PAID, **ends)
+    _, run, free, paid, p = bounds_beside_a_run("explorer_hev")
     s = paid.summary
-    p = pack(vehicle, hevsim.load_cycle("jp1015"), hevsim.SimulationConfig()).p
     assert s["engine_start_energy_j"] == pytest.approx(
         0.5 * p[P_ENGINE_INERTIA] * p[L.P_ENGINE_START_SPEED] ** 2
     )
-    assert s["fuel_kg"] >= free.summary["fuel_kg"] * (1.0 - 1e-4)
-    assert s["fuel_kg"] < float(run["fuel_mass_kg"][-1])
-    assert s["fuel_kg"] == pytest.approx(s["dp_fuel_kg"], rel=2e-3)
+    assert_a_dearer_bound_still_below_the_run(run, free, paid)
     stopped = paid["engine_mode"].astype(int) == MODE_OFF
     assert np.all(paid["engine_speed_rad_s"][stopped] == 0.0)
     assert int(np.sum(stopped[:-1] & ~stopped[1:])) == s["engine_starts"] > 0
