@@ -374,12 +374,15 @@ def _engine_bound(
 
     k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
     summary: dict[str, Any] = {"infeasible_steps": int(np.sum(effort < 1.0))}
+    stopped = np.zeros(n_steps, dtype=bool)  # the engine stopped by the recursion's state
     if paid:
-        return _paid_starts_bound(
-            vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
-            t_u, v, v_mean, accel, sin_g, cos_g, summary,
+        soc, node, state, fuel_k, p_el, p_batt, soc_info = _p1_paid_starts_dp(
+            vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc,
+            v_mean, accel, sin_g, cos_g,
         )  # fmt: skip
-    if not has_isa:
+        stopped = state == 0
+        summary.update(soc_info)
+    elif not has_isa:
         node = np.zeros(n_steps, dtype=np.int64)
         fuel_k = fuel[:, 0]
         p_el = np.zeros(n_steps)
@@ -391,15 +394,15 @@ def _engine_bound(
         )
         summary.update(soc_info)
     rows = np.arange(n_steps)
-    w = w_best[rows, node]
-    mode = mode_best[rows, node]
+    w = np.where(stopped, 0.0, w_best[rows, node])
+    mode = np.where(stopped, MODE_OFF, mode_best[rows, node])
     data = {
         "time_s": t_u,
         "vehicle_speed_m_s": v,
         "fuel_rate_kg_s": fuel_k,
         "engine_speed_rad_s": np.where(mode == MODE_OFF, 0.0, w),
         "engine_torque_n_m": np.where(mode == MODE_OFF, 0.0, t_e_best[rows, node]),
-        "isa_torque_n_m": t_isa_best[rows, node],
+        "isa_torque_n_m": np.where(stopped, 0.0, t_isa_best[rows, node]),
         "isa_electrical_power_w": p_el,
         "battery_power_w": p_batt,
         "engine_mode": mode.astype(float),
@@ -516,46 +519,23 @@ def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_so
     return soc, node, state, fuel_k, p_el, p_el + p_acc, info
 
 
-def _paid_starts_bound(
-    vehicle, p, tab, fuel, dec, effort, p0, inv_dp, settings, initial_soc, final_soc,
-    t_u, v, v_mean, accel, sin_g, cos_g, summary,
+def _p1_paid_starts_dp(
+    vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc,
+    v_mean, accel, sin_g, cos_g,
 ):  # fmt: skip
-    """The P1 bound with the engine's state in the recursion and every start paid from the
-    battery (:attr:`OptimalSettings.paid_starts`)."""
+    """The P1 recursion with the engine's state and every start paid from the battery
+    (:attr:`OptimalSettings.paid_starts`) over the running engine's tables ``fuel``: the
+    stopped engine is allowed where the wheels need braking (the brakes give it all), with no
+    fuel and the ISA idle (the battery feeds the accessory alone). Returns what
+    :func:`_starts_dp` does."""
     n_steps, n_p = fuel.shape
-    # the stopped engine, where the wheels need braking (the brakes give it all): no fuel, the
-    # ISA idle (the battery feeds the accessory alone)
     fuel_off = np.full((n_steps, n_p), np.inf)
     braking = np.array(
         [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
          for k in range(n_steps)]
     )  # fmt: skip
     fuel_off[braking, int(round(-p0 * inv_dp))] = 0.0
-    soc, node, state, fuel_k, p_el, p_batt, info = _starts_dp(
-        vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc
-    )
-    rows = np.arange(n_steps)
-    running = state != 0
-    mode = np.where(running, dec[rows, node, 3].astype(np.int64), MODE_OFF)
-    w = np.where(running, dec[rows, node, 0], 0.0)
-    k_fd = p[L.P_FINAL_DRIVE_RATIO] / p[L.P_WHEEL_RADIUS]
-    data = {
-        "time_s": t_u,
-        "vehicle_speed_m_s": v,
-        "fuel_rate_kg_s": fuel_k,
-        "engine_speed_rad_s": w,
-        "engine_torque_n_m": np.where(running, dec[rows, node, 2], 0.0),
-        "isa_torque_n_m": np.where(running, dec[rows, node, 1], 0.0),
-        "isa_electrical_power_w": p_el,
-        "battery_power_w": p_batt,
-        "engine_mode": mode.astype(float),
-        "ratio": np.where(w > 0, k_fd * v_mean / np.maximum(w, 1e-9), 0.0),
-        "effort": effort,
-        "soc": soc,
-    }
-    summary.update(info)
-    summary["engine_fuelled_time_s"] = float(np.sum(mode == MODE_FUELLED) * settings.dt_s)
-    return data, summary
+    return _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc)
 
 
 def _soc_dp(vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc):
