@@ -33,15 +33,16 @@ def _fe(runs, vehicle, cycle):
 #: baseline cuts its fuel after 0.1 s (its forward excess 1.1-2.9 %) the rolling resistance it
 #: is calibrated on is 0.0128, and the hybrid, carrying it over, is 5.2 % under the paper on
 #: NEDC and 5.9 % on HWFET (3.1 % on FTP-75, 4.7 % on 10-15); the strategy 3.7-6.2 % above
-#: its bound.
+#: its bound. Since its idle stop while braking comes at 3 km/h, not 8 (chosen by the bound),
+#: 5.1 % under on NEDC (3.0 % on FTP-75), the strategy 3.7-6.0 % above its bound.
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 3.7-6.2 % above its bound (README, 'Where we differ')"
+    "strategy is 3.7-6.0 % above its bound (README, 'Where we differ')"
 )
 #: why the hybrid is more than 5 % under Table 9 on NEDC and HWFET
 HEV_UNDER_PAPER = (
     "with the rolling resistance calibrated on the baseline after its fuel cut became its "
-    "bound's (0.0128), the hybrid is 5.2 % under the paper on NEDC and 5.9 % on HWFET "
+    "bound's (0.0128), the hybrid is 5.1 % under the paper on NEDC and 5.9 % on HWFET "
     "(README, 'The baseline's fuel cut')"
 )
 
@@ -146,7 +147,13 @@ def test_engine_off_at_stops(paper_runs):
     stopped = (r["engine_speed_rad_s"] < 5.0) & (r["fuel_on"] == 0.0)
     # the engine needs ~1 s to spin down after the car stops; most of every stop is engine-off
     assert stopped[at_rest].mean() > 0.8
-    assert r.status["engine_stops"] >= 10 and r.status["engine_starts"] >= 10
+    # at least one stop at each of the cycle's rests after the first departure, and a start
+    # after each of them but the last (the cycle ends at rest); stops while rolling come on top
+    rest = r["reference_speed_m_s"] == 0.0
+    arrivals = np.flatnonzero(rest[1:] & ~rest[:-1])
+    assert len(arrivals) == 7  # 10-15: three 10-modes and the 15-mode
+    assert r.status["engine_stops"] >= len(arrivals)
+    assert r.status["engine_starts"] >= len(arrivals) - 1
     # no fuel burnt while stopped
     assert np.all(r["fuel_rate_kg_s"][at_rest & stopped] == 0.0)
 
