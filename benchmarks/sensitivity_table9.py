@@ -38,6 +38,7 @@ RANGES = {
     "battery.coulombic_efficiency": (0.85, 0.95, ("hev",), "ADVISOR 0.905 +- a rate effect"),
     "supervisor.regen_min_vehicle_speed_km_h": (3.0, 10.0, ("hev",), "blending cut-out"),
     "supervisor.engine_off_vehicle_speed_km_h": (1.0, 8.0, ("hev",), "bound's tie .. old value"),
+    "supervisor.fuel_cut_speed_rpm": (1100.0, 2500.0, ("hev",), "the baseline's .. grid's top"),
     "accessory.dc_dc_efficiency": (0.85, 0.95, ("hev",), "1-2 kW 12 V converters"),
     "isa.no_load_inverter_w": (0.0, 151.0, ("hev",), "gates off .. fitted inverter constant"),
 }

@@ -34,16 +34,18 @@ def _fe(runs, vehicle, cycle):
 #: is calibrated on is 0.0128, and the hybrid, carrying it over, is 5.2 % under the paper on
 #: NEDC and 5.9 % on HWFET (3.1 % on FTP-75, 4.7 % on 10-15); the strategy 3.7-6.2 % above
 #: its bound. Since its idle stop while braking comes at 3 km/h, not 8 (chosen by the bound),
-#: 5.1 % under on NEDC (3.0 % on FTP-75), the strategy 3.7-6.0 % above its bound.
+#: 5.1 % under on NEDC (3.0 % on FTP-75), the strategy 3.7-6.0 % above its bound. Since its
+#: fuel-cut speed is 1800 rpm, not the baseline's 1100 (chosen by the bound; the ECMS's s0
+#: rule then 2.3), 4.8 % under on NEDC and 5.6 % on HWFET, the strategy 3.4-5.7 % above it.
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 3.7-6.0 % above its bound (README, 'Where we differ')"
+    "strategy is 3.4-5.7 % above its bound (README, 'Where we differ')"
 )
-#: why the hybrid is more than 5 % under Table 9 on NEDC and HWFET
+#: why the hybrid is more than 5 % under Table 9 on HWFET
 HEV_UNDER_PAPER = (
     "with the rolling resistance calibrated on the baseline after its fuel cut became its "
-    "bound's (0.0128), the hybrid is 5.1 % under the paper on NEDC and 5.9 % on HWFET "
-    "(README, 'The baseline's fuel cut')"
+    "bound's (0.0128), the hybrid is 5.6 % under the paper on HWFET, where its bound gains "
+    "only 0.7 % on the baseline (README, 'The baseline's fuel cut')"
 )
 
 
@@ -55,7 +57,7 @@ def _gap(cycle: str) -> pytest.param:
     "cycle",
     [
         pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=HEV_UNDER_PAPER))
-        if c in ("nedc", "hwfet")
+        if c == "hwfet"
         else c
         for c in PAPER_CYCLES
     ],
@@ -81,8 +83,8 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
             "hwfet",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="HWFET -0.4 %: its bound is +0.7 %, less than a forward run's own "
-                "distance from its bound (baseline 2.3 %, hybrid 3.7 %)",
+                reason="HWFET -0.1 %: its bound is +0.7 %, less than a forward run's own "
+                "distance from its bound (baseline 2.3 %, hybrid 3.5 %)",
             ),
         ),
         "jp1015",

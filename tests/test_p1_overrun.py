@@ -236,7 +236,7 @@ def test_the_hybrid_brakes_with_the_engine_idling_on_the_shaft(paper_runs):
 #: demand), and 34.8 g coasting and braking, 30.7 g of it where the bound stops the engine
 #: with the clutch open (sailing), which the P1 strategy does not do
 NOT_WITHIN_2_PERCENT = (
-    "the hybrid is 3.7 / 6.0 / 3.7 / 5.0 % above its bound (NEDC / FTP-75 / HWFET / 10-15): "
+    "the hybrid is 3.4 / 5.7 / 3.5 / 4.8 % above its bound (NEDC / FTP-75 / HWFET / 10-15): "
     "what the baseline's forward run loses too, and sailing with the engine stopped"
 )
 

@@ -96,7 +96,9 @@ class SupervisorParams(Params):
     )
     # hybrid
     soc_target: float = Field(0.60, ge=0.0, le=1.0, description="[-] SOC target (paper §5.2)")
-    ecms_equivalence_factor: float = Field(2.5, gt=0.0, le=10.0, description="[-] s0")
+    # the paper's hybrid's (hev.toml, by its rule), so that its file, at the defaults, may
+    # switch to the rule-based strategy with one key
+    ecms_equivalence_factor: float = Field(2.3, gt=0.0, le=10.0, description="[-] s0")
     ecms_soc_gain: float = Field(20.0, ge=0.0, le=1000.0, description="[-] ds/dSOC")
     idle_stop: bool = True
     idle_stop_min_soc: float = Field(
