@@ -362,13 +362,18 @@ def _engine_bound(
     fuel = np.empty((n_steps, n_p))
     dec = np.zeros((n_steps, n_p, 4))
     effort = np.ones(n_steps)
-    step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, w_grid, settings.n_isa_torque,
-                     1 if has_isa else 0, 1, p0, inv_dp, fuel, dec, effort)  # fmt: skip
     paid = has_isa and settings.paid_starts
+    # with starts paid, the running engine's tables alone: the stopped engine is the
+    # recursion's other state
+    step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, w_grid, settings.n_isa_torque,
+                     1 if has_isa else 0, 0 if paid else 1, p0, inv_dp, fuel, dec,
+                     effort)  # fmt: skip
     if paid:
-        # the running engine's tables alone; the stopped engine is the recursion's other state
-        step_fuel_tables(p, tab, v_mean, accel, sin_g, cos_g, w_grid, settings.n_isa_torque,
-                         1, 0, p0, inv_dp, fuel, dec, np.ones(n_steps))  # fmt: skip
+        braking = np.array(
+            [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
+             for k in range(n_steps)]
+        )  # fmt: skip
+        effort[braking] = 1.0  # the stopped engine's brakes meet any braking demand
     w_best, t_isa_best, t_e_best = dec[..., 0], dec[..., 1], dec[..., 2]
     mode_best = dec[..., 3].astype(np.int64)
 
@@ -377,9 +382,8 @@ def _engine_bound(
     stopped = np.zeros(n_steps, dtype=bool)  # the engine stopped by the recursion's state
     if paid:
         soc, node, state, fuel_k, p_el, p_batt, soc_info = _p1_paid_starts_dp(
-            vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc,
-            v_mean, accel, sin_g, cos_g,
-        )  # fmt: skip
+            vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc, braking
+        )
         stopped = state == 0
         summary.update(soc_info)
     elif not has_isa:
@@ -520,20 +524,15 @@ def _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_so
 
 
 def _p1_paid_starts_dp(
-    vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc,
-    v_mean, accel, sin_g, cos_g,
-):  # fmt: skip
+    vehicle, p, tab, fuel, p0, inv_dp, settings, initial_soc, final_soc, braking
+):
     """The P1 recursion with the engine's state and every start paid from the battery
     (:attr:`OptimalSettings.paid_starts`) over the running engine's tables ``fuel``: the
-    stopped engine is allowed where the wheels need braking (the brakes give it all), with no
-    fuel and the ISA idle (the battery feeds the accessory alone). Returns what
-    :func:`_starts_dp` does."""
+    stopped engine is allowed on the steps where the wheels need ``braking`` (the brakes give
+    it all), with no fuel and the ISA idle (the battery feeds the accessory alone). Returns
+    what :func:`_starts_dp` does."""
     n_steps, n_p = fuel.shape
     fuel_off = np.full((n_steps, n_p), np.inf)
-    braking = np.array(
-        [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
-         for k in range(n_steps)]
-    )  # fmt: skip
     fuel_off[braking, int(round(-p0 * inv_dp))] = 0.0
     return _starts_dp(vehicle, p, tab, fuel, fuel_off, p0, inv_dp, settings, initial_soc, final_soc)
 
