@@ -81,13 +81,15 @@ class SimulationConfig(Params):
     speed error within 0.001 km/h and its peak within 0.01 km/h; the energy audit's residual
     stays below 1e-6 of the fuel (battery) energy. The stepped gearboxes (``cx5_at``,
     ``cla250_dct``; the lock-up's slip loop taken exactly over the step,
-    ``automatic_kernels.fast_lockup``) within 0.11 % and 0.04 km/h. The P2 hybrid
-    (``explorer_hev``) is outside the tolerance on UDDS, FTP-75 and JP 10-15 (fuel up to
-    1.1 %, final SOC 1.2e-3): its ECMS's threshold decisions diverge under any change of the
-    integration, the full fidelity's own ``rtol`` and RK4 included (``tests/test_fidelity.py``
-    ``P2_DIVERGENT``). The test holds fuel economy and energy
-    consumption to 0.3 %, final SOC to 5e-4, the rms speed error to 0.01 km/h, its peak to
-    0.05 km/h and the audit residual to 1e-4.
+    ``automatic_kernels.fast_lockup``) within 0.11 % and 0.04 km/h. The series hybrid
+    (``note_epower``) passes on every cycle, the power split (``prius``) on all but WLTC 3b,
+    where its fast run starts the engine once more (60 against 59) and ends 2.5e-3 lower in
+    SOC (fuel +0.10 %). The P2 hybrid (``explorer_hev``) is outside the tolerance on US06,
+    WLTC 3b, JP 10-15, SC03 and LA92 (fuel up to 1.4 %): its ECMS's threshold decisions
+    diverge under any change of the integration, the full fidelity's own ``rtol`` and RK4
+    included (``tests/test_fidelity.py``, ``P2_DIVERGENT`` and ``POWER_SPLIT_DIVERGENT``).
+    The test holds fuel economy and energy consumption to 0.3 %, final SOC to 5e-4, the rms
+    speed error to 0.01 km/h, its peak to 0.05 km/h and the audit residual to 1e-4.
 
     Measured and not taken (same comparison, worst cycle): one explicit Euler step per interval
     missed fuel by 0.37 % at 2 ms (US06; about 2.7x faster) and 0.19 % at 1 ms (only 1.6x);
