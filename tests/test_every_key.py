@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 import typing
 from typing import Any
 
@@ -151,7 +152,10 @@ NOT_WIRED_ON: dict[tuple[str, str], str] = {}
 def _coarse_supervisor_tables():
     """Build the SCU and ECMS tables on coarse grids: a field either changes the run or not
     at any resolution, and the fine tables cost a second per perturbed engine or IVT. The
-    packer's table caches are emptied before and after, so no other test sees a coarse one."""
+    packer's table caches are emptied before and after and the on-disk one is off meanwhile,
+    so no other test, and no later process, sees a coarse one."""
+    saved_disk_cache = os.environ.get("HEVSIM_TABLE_CACHE")
+    os.environ["HEVSIM_TABLE_CACHE"] = "off"
     fine_scu, fine_ecms = ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables
     fine_split = power_split.build_power_split_tables
     ivt_driveline.supervisor_tables.cache_clear()
@@ -170,6 +174,10 @@ def _coarse_supervisor_tables():
     try:
         yield
     finally:
+        if saved_disk_cache is None:
+            os.environ.pop("HEVSIM_TABLE_CACHE", None)
+        else:
+            os.environ["HEVSIM_TABLE_CACHE"] = saved_disk_cache
         ivt_driveline.build_supervisor_tables, p1_ivt.build_ecms_tables = fine_scu, fine_ecms
         power_split.build_power_split_tables = fine_split
         ivt_driveline.supervisor_tables.cache_clear()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import socket
 from pathlib import Path
 
@@ -381,9 +382,12 @@ def test_local_processes_and_dask_cluster_give_the_same_table(tmp_path, short_cs
     spec = load_sweep(write_spec(tmp_path, HEV_SPEC))
     local = run_sweep(spec, tmp_path / "local", workers=2, progress=False)
     assert (local.table["status"] == "ok").all() and len(local.table) == 3
-    # spawn workers really ran them: two processes, not this one
+    # spawn workers really ran them, not this process; how the three runs fall on the two
+    # workers is the race of their start-up (a worker that loads its tables from the disk
+    # cache may finish all three before the other has imported hevsim)
     workers = {r["worker"] for r in read_journal(tmp_path / "local").values()}
-    assert len(workers) == 2
+    this_process = f"{socket.gethostname()}:{os.getpid()}"
+    assert 1 <= len(workers) <= 2 and this_process not in workers
     # no fixed port: the dashboards (scheduler and workers) and the scheduler take free ones,
     # so the test passes with a Dask or Jupyter dashboard on 8787 (issue 11, item 7)
     with (

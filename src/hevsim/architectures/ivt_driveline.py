@@ -42,6 +42,7 @@ from ..controllers.tables import build_supervisor_tables
 from ..core import layout as L
 from ..core.assemble import template
 from ..core.jit import inline_kernel
+from ..core.table_cache import disk_cached
 from ..units import RAD_S_PER_RPM
 from .base import ControlInterface, set_tolerances
 
@@ -88,6 +89,7 @@ def ivt_interval_events(x, u, p, tab, aux, work, status):
 
 
 @lru_cache(maxsize=16)
+@disk_cached("supervisor_tables")
 def supervisor_tables(engine_params, ivt_params, wheel_radius_m, accessory_mech_power_w):
     """The baseline strategy's optimal operating line and wheel-torque envelope (cached)."""
     return build_supervisor_tables(

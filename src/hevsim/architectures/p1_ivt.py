@@ -57,6 +57,7 @@ from ..core.ambient import accessory_elec_power_w
 from ..core.assemble import template
 from ..core.interp import clip, lookup2
 from ..core.jit import inline_kernel, kernel
+from ..core.table_cache import disk_cached
 from ..units import RAD_S_PER_RPM
 from .base import Architecture, set_tolerances
 from .fuel import battery_summary, fuel_summary
@@ -537,6 +538,7 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
+@disk_cached("p1_ecms_tables")
 def ecms_tables(engine_params, ivt_params, isa_params, wheel_radius_m, battery_price, bus_power_w):
     """The ECMS tables of the strategy (cached): the battery priced by its chemical power."""
     return build_ecms_tables(
@@ -549,6 +551,20 @@ def ecms_tables(engine_params, ivt_params, isa_params, wheel_radius_m, battery_p
         ratio_max=ivt_params.ratio_max,
         battery_price=battery_price,
         bus_power_w=bus_power_w,
+    )
+
+
+def ecms_table_args(vehicle) -> tuple:
+    """What :func:`ecms_tables` is built from for ``vehicle`` (the key of both its caches)."""
+    return (
+        planning_engine(vehicle),
+        vehicle.ivt,
+        vehicle.isa,
+        vehicle.body.wheel_radius_m,
+        BatteryPrice.at(
+            maps.battery_tables(vehicle.battery), price_soc(vehicle.supervisor.soc_target)
+        ),
+        vehicle.accessory.battery_power_w,
     )
 
 
@@ -596,14 +612,7 @@ def pack_hybrid_supervisor_of(vehicle, packing) -> None:
         return
     p[L.P_ECMS_S0] = sup.ecms_equivalence_factor
     p[L.P_ECMS_KP] = sup.ecms_soc_gain
-    ecms = ecms_tables(
-        planning_engine(vehicle),
-        vehicle.ivt,
-        vehicle.isa,
-        vehicle.body.wheel_radius_m,
-        BatteryPrice.at(maps.battery_tables(vehicle.battery), price_soc(sup.soc_target)),
-        vehicle.accessory.battery_power_w,
-    )
+    ecms = ecms_tables(*ecms_table_args(vehicle))
     packing.maps["ecms_tables"] = ecms
     pack_ecms_tables(
         p,

@@ -111,6 +111,7 @@ from ..core import layout as L
 from ..core.ambient import accessory_elec_power_w
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
+from ..core.table_cache import disk_cached
 from ..units import RAD_S_PER_RPM
 from . import hybrid_control as hc
 from .base import Architecture, ControlInterface, set_tolerances
@@ -402,6 +403,7 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
+@disk_cached("power_split_tables")
 def strategy_tables(engine, mg1, mg2, planetary, battery, wheel_radius_m, accessory_w, sup):
     """The strategy's tables (cached), with the battery's power limits at the SOC target."""
     p_dis, p_chg = _battery_limits(maps.battery_tables(battery), sup.soc_target)

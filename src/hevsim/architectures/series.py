@@ -68,6 +68,7 @@ from ..controllers.tables import uniform_interp2
 from ..core import layout as L
 from ..core.interp import clip, lookup1
 from ..core.jit import inline_kernel, kernel
+from ..core.table_cache import disk_cached
 from ..units import J_PER_KWH, RAD_S_PER_RPM
 from . import hybrid_control as hc
 from .base import Architecture, ControlInterface, set_tolerances
@@ -314,6 +315,7 @@ def _bindings(vehicle):
 
 
 @lru_cache(maxsize=16)
+@disk_cached("genset_line")
 def genset_line(engine_params, generator_params, min_speed_rpm, max_speed_rpm):
     """The genset's best-efficiency line (cached)."""
     return build_genset_line(
