@@ -33,6 +33,32 @@ SRC_DIR = Path(hevsim.__file__).resolve().parents[1]
 MAX_WORKERS = 4
 
 
+#: the table cache of this pytest run (set by the controller, inherited by the xdist workers
+#: and by every subprocess a test starts), so the suite neither reads a user's cached tables
+#: nor leaves its variants' tables in the user's cache; None when ``$HEVSIM_TABLE_CACHE`` was set
+_RUN_TABLE_CACHE: Path | None = None
+
+
+def pytest_configure(config) -> None:
+    global _RUN_TABLE_CACHE
+    import os
+    import tempfile
+
+    if hasattr(config, "workerinput") or "HEVSIM_TABLE_CACHE" in os.environ:
+        return
+    _RUN_TABLE_CACHE = Path(tempfile.mkdtemp(prefix="hevsim-test-tables-"))
+    os.environ["HEVSIM_TABLE_CACHE"] = str(_RUN_TABLE_CACHE)
+
+
+def pytest_unconfigure(config) -> None:
+    import os
+    import shutil
+
+    if _RUN_TABLE_CACHE is not None:
+        os.environ.pop("HEVSIM_TABLE_CACHE", None)
+        shutil.rmtree(_RUN_TABLE_CACHE, ignore_errors=True)
+
+
 def pytest_xdist_auto_num_workers(config) -> int:
     """``-n auto``: one worker per core, at most :data:`MAX_WORKERS`."""
     import os
