@@ -14,42 +14,10 @@ import time
 import numpy as np
 
 import hevsim
-from hevsim.controllers.optimal_kernels import (
-    MODE_FUEL_CUT,
-    MODE_FUELLED,
-    MODE_OFF,
-    wheel_output_torque,
-)
+from hevsim.controllers.optimal_kernels import MODE_OFF
 from hevsim.optimal import OptimalSettings, optimal
-from hevsim.optimal.dp import _steps
-from hevsim.sim.pack import pack
 
 CYCLES = ("nedc", "ftp75", "hwfet", "jp1015")
-
-
-def phases(vehicle, cycle):
-    run = pack(vehicle, cycle, hevsim.SimulationConfig())
-    t_u, v, v_mean, accel, sin_g, cos_g = _steps(cycle, 1.0)
-    t_c = np.array(
-        [
-            wheel_output_torque(run.p, v_mean[k], accel[k], sin_g[k], cos_g[k])
-            for k in range(len(v_mean))
-        ]
-    )
-    phase = np.where(v_mean < 0.05, 0, np.where(t_c > 0.0, 1, 2))
-    return t_u, phase
-
-
-def per_step(t_u, time_s, signal):
-    """Integral of a logged signal over each 1 s step of the bound."""
-    cum = np.concatenate(([0.0], np.cumsum(0.5 * (signal[1:] + signal[:-1]) * np.diff(time_s))))
-    return np.diff(np.interp(t_u, time_s, cum))
-
-
-def per_phase(t_u, phase, time_s, signal):
-    """Integral of a logged signal over each 1 s step, summed per phase."""
-    step = per_step(t_u, time_s, signal)
-    return [float(step[phase == i].sum()) for i in range(3)]
 
 
 def bound_of(run, settings=None):
@@ -69,19 +37,21 @@ def free_starts(b):
     return int(np.sum(stopped[:-1] & ~stopped[1:]))
 
 
-def coast_by_bound_mode(t_u, phase, r, b):
-    """Coast-and-brake fuel [g] on the steps where the bound stops the engine, fuels it or
-    cuts its fuel, forward / bound: where the forward strategy spends what the bound does not."""
-    step = per_step(t_u, np.asarray(r.time_s), np.asarray(r["fuel_rate_kg_s"]))
-    mode = b["engine_mode"].astype(int)
-    bound = b["fuel_rate_kg_s"]
-    cells = []
-    for m, label in ((MODE_OFF, "stopped"), (MODE_FUELLED, "fuelled"), (MODE_FUEL_CUT, "fuel cut")):
-        q = (phase == 2) & (mode == m)
-        cells.append(
-            f"{label} {int(q.sum())} s: {1000 * step[q].sum():.1f} / {1000 * bound[q].sum():.1f}"
-        )
-    return "; ".join(cells)
+def isa_energy_per_phase(run, b, sign):
+    """The ISA's electrical energy [J], generating (``sign`` -1) or motoring (+1), per phase of
+    the cycle's demand, forward and bound."""
+    t_u = np.asarray(b.time_s)
+    time_s = np.asarray(run.time_s)
+    p = np.asarray(run["isa_electrical_power_w"])
+    p = np.minimum(p, 0.0) if sign < 0 else np.maximum(p, 0.0)
+    cum = np.concatenate(([0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(time_s))))
+    fwd_step = np.diff(np.interp(t_u, time_s, cum))
+    pb = np.asarray(b["isa_electrical_power_w"])
+    bnd_step = (np.minimum(pb, 0.0) if sign < 0 else np.maximum(pb, 0.0)) * np.diff(t_u)
+    phase = np.asarray(b["demand_phase"])
+    return [
+        (float(fwd_step[phase == i].sum()), float(bnd_step[phase == i].sum())) for i in range(3)
+    ]
 
 
 def main() -> None:
@@ -94,35 +64,33 @@ def main() -> None:
             cycle = hevsim.load_cycle(c)
             r = hevsim.simulate(vehicle, cycle)
             started = time.perf_counter()
-            b = bound_of(r)
+            sc = hevsim.score(r, settings=OptimalSettings())
             wall = time.perf_counter() - started
-            t_u, phase = phases(vehicle, cycle)
-            fwd = per_phase(t_u, phase, r.time_s, np.asarray(r["fuel_rate_kg_s"]))
-            bnd = [float(b["fuel_rate_kg_s"][phase == i].sum()) for i in range(3)]
-            total_f, total_b = r.summary["fuel_kg"], b.summary["fuel_kg"]
-            pairs = zip(fwd, bnd, strict=True)
-            cells = " | ".join(f"{1000 * f:6.1f} / {1000 * g:6.1f}" for f, g in pairs)
+            b = sc.optimal
+            shares = sc.by_phase()
+            total_f, total_b = sc.forward, sc.bound
+            cells = " | ".join(
+                f"{1000 * x.forward:6.1f} / {1000 * x.bound:6.1f}" for x in shares[:3]
+            )
             print(
                 f"  {c:7s} {cells}   total {1000 * total_f:7.1f} / {1000 * total_b:7.1f} g "
                 f"(+{100 * (total_f / total_b - 1):.1f} %), bound {wall:.2f} s"
             )
             if name == "hev":
-                p = np.asarray(r["isa_electrical_power_w"])
-                gen_f = per_phase(t_u, phase, r.time_s, np.minimum(p, 0.0))
-                mot_f = per_phase(t_u, phase, r.time_s, np.maximum(p, 0.0))
-                pb = b["isa_electrical_power_w"]
-                gen_b = [float(np.minimum(pb, 0)[phase == i].sum()) for i in range(3)]
-                mot_b = [float(np.maximum(pb, 0)[phase == i].sum()) for i in range(3)]
-                kj = [-gen_f[1], -gen_b[1], -gen_f[2], -gen_b[2], mot_f[1], mot_b[1]]
+                gen = isa_energy_per_phase(r, b, -1)
+                mot = isa_energy_per_phase(r, b, +1)
+                kj = [-gen[1][0], -gen[1][1], -gen[2][0], -gen[2][1], mot[1][0], mot[1][1]]
                 kj = [x / 1e3 for x in kj]
                 print(
                     "          ISA generated [kJ] traction {:.0f} / {:.0f}, coast+brake "
                     "{:.0f} / {:.0f}; motoring [kJ] traction {:.0f} / {:.0f}".format(*kj)
                 )
-                print(
-                    "          coast+brake fuel [g] where the bound's engine is "
-                    + coast_by_bound_mode(t_u, phase, r, b)
+                split = "; ".join(
+                    f"{x.phase.split(', ', 1)[1]} {x.seconds:.0f} s: "
+                    f"{1000 * x.forward:.1f} / {1000 * x.bound:.1f}"
+                    for x in shares[3:]
                 )
+                print(f"          coast+brake fuel [g] where {split}")
                 started = time.perf_counter()
                 paid = bound_of(r, OptimalSettings(paid_starts=True))
                 ps = paid.summary

@@ -2,7 +2,7 @@
 the fuel each logged sample burnt against the least fuel at which the same engine could have
 delivered the same brake power (any speed from idle to its top, torque within full load; the
 IVT's ratio range and losses left out), summed over the cycle's traction seconds and split by
-the car's acceleration. Beside it the bound's traction fuel (``forward_excess.py``'s phases).
+the car's acceleration. Beside it the bound's traction fuel (its ``demand_phase``).
 
 Run from the repository root::
 
@@ -17,7 +17,6 @@ import argparse
 import warnings
 
 import numpy as np
-from forward_excess import phases
 
 import hevsim
 from hevsim.controllers.power_split_tables import least_fuel_at_power
@@ -38,7 +37,13 @@ def report(vehicle_name: str, cycle_name: str) -> None:
         on_trace_miss="ignore", soc_correction="none", log_interval_s=0.01
     )
     run = hevsim.simulate(vehicle, cycle, config)
-    t_u, phase = phases(vehicle, cycle)
+    bound = optimal(
+        vehicle,
+        cycle,
+        initial_soc=run.summary.get("soc_initial"),
+        final_soc=run.summary.get("soc_final"),
+    )
+    t_u, phase = np.asarray(bound.time_s), np.asarray(bound["demand_phase"])
     time_s = np.asarray(run.time_s)
     step = np.clip(np.searchsorted(t_u, time_s, side="right") - 1, 0, len(phase) - 1)
     dt = np.gradient(time_s)
@@ -48,12 +53,6 @@ def report(vehicle_name: str, cycle_name: str) -> None:
     accel = np.gradient(np.asarray(run["vehicle_speed_m_s"]), time_s)
     best_rate, best_w = least_fuel_at_power(engine_map(vehicle.engine), power_w, N_SPEEDS)
     traction = (phase[step] == 1) & (np.asarray(run["fuel_on"]) > 0.5)
-    bound = optimal(
-        vehicle,
-        cycle,
-        initial_soc=run.summary.get("soc_initial"),
-        final_soc=run.summary.get("soc_final"),
-    )
     bound_traction_g = 1e3 * float(np.asarray(bound["fuel_rate_kg_s"])[phase == 1].sum())
     forward_g = 1e3 * np.sum(fuel_rate[traction] * dt[traction])
     best_g = 1e3 * np.sum(best_rate[traction] * dt[traction])

@@ -146,7 +146,7 @@ def test_bev_through_the_faces(tmp_path):
     assert "energy, at the wall" in result.stdout and "Wh/km" in result.stdout
     assert "fuel economy" not in result.stdout
     figures = sorted(p.name for p in tmp_path.glob("*.png"))
-    assert figures == ["bev_jp1015_soc.png", "bev_jp1015_speed.png"]
+    assert figures == ["bev_jp1015_score.png", "bev_jp1015_soc.png", "bev_jp1015_speed.png"]
     for kind in ("engine", "fuel", "isa", "energy", "soc"):
         r = runner.invoke(
             cli.app, ["plot", str(out), "--kind", kind, "--out", str(tmp_path / kind)]

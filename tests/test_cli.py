@@ -248,6 +248,8 @@ def test_run_plot_writes_figures(runner, tmp_path):
     pngs = sorted((tmp_path / "plots").glob("*.png"))
     assert pngs and all(_png_ok(p) for p in pngs)
     assert all(p.name.startswith("baseline_jp1015") for p in pngs)
+    # beside the run's figures, where it spends what the bound does not
+    assert "baseline_jp1015_score.png" in [p.name for p in pngs]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -481,6 +483,11 @@ def test_run_scores_against_the_bound(runner):
     assert re.search(r"within \d+\.\d % of optimal", table.stdout)
     assert "of optimal" not in invoke(runner, "run", "--cycle", "jp1015", "--no-score").stdout
     assert score["caveat"] == ""  # a hot run at the default ambient: the bound's own conditions
+    phases = {share["phase"]: share for share in score["by_phase"]}
+    main = [phases[name] for name in ("standstill", "traction", "coast and brake")]
+    assert sum(share["forward"] for share in main) == pytest.approx(score["forward"], rel=1e-6)
+    assert sum(share["bound"] for share in main) == pytest.approx(score["bound"], rel=1e-9)
+    assert re.search(r"traction \(\d+ s\) +│ +\d+\.\d / \d+\.\d │ g, run / bound", table.stdout)
 
 
 def test_thermal_caveat_names_what_the_bound_does_not_see():

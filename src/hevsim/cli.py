@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import time
@@ -522,6 +523,7 @@ def run(
                 "forward_excess": the_score.excess,
                 "caveat": the_score.caveat,
                 "bound_wall_time_s": the_score.optimal.summary["wall_time_s"],
+                "by_phase": [dataclasses.asdict(share) for share in the_score.by_phase()],
             }
         json.dump(doc, sys.stdout, indent=2, allow_nan=False)
         sys.stdout.write("\n")
@@ -547,6 +549,12 @@ def run(
         try:
             for path in plot_run(result, plot):
                 say.print(f"wrote {path}")
+            if the_score is not None:
+                from .reports.optimal_plot import plot_score
+                from .reports.run_plots import safe_prefix
+
+                name = safe_prefix(f"{result.vehicle.name}_{result.cycle.name}_score.png")
+                say.print(f"wrote {plot_score(the_score, Path(plot) / name)}")
         except OSError as exc:
             _fail(exc)
     if strict and result.warnings:
@@ -574,6 +582,13 @@ def _score_rows(the_score) -> list[tuple[str, str, str]]:
     rows = [bound, ("score", the_score.label, "")]
     if the_score.caveat:
         rows.append(("score: note", the_score.caveat, ""))
+    if the_score.quantity == "fuel_kg":
+        scale, digits, unit = 1000.0, 1, "g, run / bound"
+    else:
+        scale, digits, unit = 1.0, 3, "kWh, run / bound"
+    for share in the_score.by_phase():
+        pair = f"{scale * share.forward:.{digits}f} / {scale * share.bound:.{digits}f}"
+        rows.append((f"  {share.phase} ({share.seconds:.0f} s)", pair, unit))
     return rows
 
 

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from ..components.body_kernels import road_load_force
 from ..controllers.optimal_kernels import (
     MODE_FUEL_CUT,
     MODE_FUELLED,
@@ -131,7 +132,9 @@ class OptimalResult:
         for the decisions, which hold over [t_k, t_k+1)): ``fuel_rate_kg_s``,
         ``engine_speed_rad_s``, ``engine_torque_n_m``, ``isa_torque_n_m``,
         ``isa_electrical_power_w``, ``battery_power_w``, ``engine_mode`` (0 off, 1 fuelled,
-        2 fuel cut), ``ratio``, ``effort`` (1 where the step's demand was feasible)
+        2 fuel cut), ``ratio``, ``effort`` (1 where the step's demand was feasible),
+        ``demand_phase`` (what the cycle asks of the wheels: PHASE_STANDSTILL, PHASE_TRACTION,
+        PHASE_COAST_BRAKE)
     summary : dict
         ``fuel_kg``, ``fuel_l``, ``fuel_economy_km_per_l``, ``distance_km``, ``soc_initial``,
         ``soc_final``, ``wall_time_s``, ``infeasible_steps`` ...
@@ -241,6 +244,31 @@ def _resampled(cycle: DriveCycle, dt_s: float):
     return t_u, v, grade
 
 
+#: what the cycle asks of the wheels on a step (``OptimalResult["demand_phase"]``): the car at
+#: rest, a driving force, or a braking one (the road load alone would slow the car too little)
+PHASE_STANDSTILL, PHASE_TRACTION, PHASE_COAST_BRAKE = 0, 1, 2
+PHASE_NAMES = {
+    PHASE_STANDSTILL: "standstill",
+    PHASE_TRACTION: "traction",
+    PHASE_COAST_BRAKE: "coast and brake",
+}
+#: a step whose mean speed is below this counts as standstill [m/s]
+STANDSTILL_SPEED_M_S = 0.05
+
+
+def demand_phases(p, v_mean, accel, sin_g, cos_g) -> np.ndarray:
+    """Each step's PHASE_*: standstill below STANDSTILL_SPEED_M_S, else the sign of the
+    tractive force the step needs (inertia at the equivalent mass plus the road load)."""
+    force = np.array(
+        [
+            p[L.P_EQUIVALENT_MASS] * accel[k] + road_load_force(p, v_mean[k], sin_g[k], cos_g[k])
+            for k in range(len(v_mean))
+        ]
+    )
+    phase = np.where(force > 0.0, PHASE_TRACTION, PHASE_COAST_BRAKE)
+    return np.where(v_mean < STANDSTILL_SPEED_M_S, PHASE_STANDSTILL, phase).astype(np.int64)
+
+
 def _steps(cycle: DriveCycle, dt_s: float):
     """Step times, speeds at the step ends, and per step: mean speed, acceleration, grade."""
     t_u, v, grade = _resampled(cycle, dt_s)
@@ -319,6 +347,7 @@ def optimal(
             the_vehicle, run, t_u, v, v_mean, accel, sin_g, cos_g, settings, initial_soc, final_soc
         )
     data, summary = out
+    data["demand_phase"] = demand_phases(p, v_mean, accel, sin_g, cos_g)
     summary.update(
         architecture=arch,
         vehicle=the_vehicle.name,

@@ -10,13 +10,53 @@ is also the forward model's *forward excess* over what its own maps need (issue 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
-from .dp import OptimalResult, OptimalSettings, optimal
+import numpy as np
+
+from ..units import J_PER_KWH
+from .dp import (
+    PHASE_COAST_BRAKE,
+    PHASE_NAMES,
+    OptimalResult,
+    OptimalSettings,
+    optimal,
+)
 
 #: the grids of a score: an SOC step of 0.001 changes the bound by < 0.07 % against 0.0005 on
 #: the paper's cycles (README), at half the time
 SCORE_SETTINGS = OptimalSettings(soc_step=0.001)
+
+
+#: the bound's engine decisions a coast-and-brake share is split by (``engine_mode``)
+ENGINE_MODE_NAMES = {
+    0: "the bound's engine stopped",
+    1: "the bound's engine fuelled",
+    2: "the bound's fuel cut",
+}
+
+
+@dataclass(frozen=True)
+class ScoreShare:
+    """One part of a score: the run's fuel (or battery energy) beside the bound's on the steps
+    of one phase of the cycle's demand (:data:`hevsim.optimal.dp.PHASE_NAMES`), or, for
+    coasting and braking, on those where the bound stopped the engine, fuelled it or cut its
+    fuel (``phase`` "coast and brake, the bound's fuel cut" ...).
+
+    Attributes
+    ----------
+    phase : str
+    seconds : float
+        the steps' length [s]
+    forward, bound : float
+        the run's and the bound's fuel [kg] (battery terminal energy [kWh] for a BEV)
+    """
+
+    phase: str
+    seconds: float
+    forward: float
+    bound: float
 
 
 @dataclass(frozen=True)
@@ -47,6 +87,7 @@ class Score:
     quantity: str
     optimal: OptimalResult
     caveat: str = ""
+    run: Any = field(default=None, repr=False, compare=False)
 
     @property
     def label(self) -> str:
@@ -54,6 +95,48 @@ class Score:
         its engine starts, :attr:`OptimalSettings.paid_starts`)."""
         paid = " (starts paid)" if self.optimal.settings.paid_starts else ""
         return f"within {100.0 * self.excess:.1f} % of optimal{paid}"
+
+    def by_phase(self) -> list[ScoreShare]:
+        """Where the run spends what the bound does not: the run's fuel beside the bound's on
+        the bound's steps (``dt_s``) of each phase of the cycle's demand — standstill, traction
+        (the wheels need a driving force), coast and brake (a braking one) — and the coast and
+        brake split by the bound's engine decision where it has one.
+
+        The run's share of a step is the difference of its cumulative fuel (``fuel_mass_kg``)
+        at the step's ends, or of its battery power's integral for a BEV, so the run's shares
+        add up to its fuel as logged; the bound's add up to the bound.
+        """
+        if self.run is None:
+            raise ValueError("by_phase: this Score has no run (made by hevsim.score, it has)")
+        bound = self.optimal
+        t_u = np.asarray(bound.time_s, dtype=float)
+        dt = np.diff(t_u)
+        phase = np.asarray(bound["demand_phase"])
+        time_s = np.asarray(self.run.time_s, dtype=float)
+        if self.quantity == "fuel_kg":
+            cumulative = np.asarray(self.run["fuel_mass_kg"], dtype=float)
+            bound_step = np.asarray(bound["fuel_rate_kg_s"]) * dt
+        else:
+            power = np.asarray(self.run["battery_power_w"], dtype=float)
+            steps = 0.5 * (power[1:] + power[:-1]) * np.diff(time_s)
+            cumulative = np.concatenate(([0.0], np.cumsum(steps))) / J_PER_KWH
+            bound_step = np.asarray(bound["battery_power_w"]) * dt / J_PER_KWH
+        run_step = np.diff(np.interp(t_u, time_s, cumulative))
+
+        def share(label, on):
+            return ScoreShare(
+                label, float(dt[on].sum()), float(run_step[on].sum()), float(bound_step[on].sum())
+            )
+
+        shares = [share(name, phase == code) for code, name in PHASE_NAMES.items()]
+        if "engine_mode" in bound.data:
+            mode = np.asarray(bound["engine_mode"]).astype(int)
+            coast = phase == PHASE_COAST_BRAKE
+            for code, name in ENGINE_MODE_NAMES.items():
+                on = coast & (mode == code)
+                if on.any():
+                    shares.append(share(f"{PHASE_NAMES[PHASE_COAST_BRAKE]}, {name}", on))
+        return shares
 
 
 def score(result, *, settings: OptimalSettings | None = None, record: bool = False) -> Score:
@@ -95,7 +178,7 @@ def score(result, *, settings: OptimalSettings | None = None, record: bool = Fal
     if record:
         result.summary[f"optimal_{quantity}"] = best
         result.summary["forward_excess"] = excess
-    return Score(forward, best, excess, quantity, bound, caveat)
+    return Score(forward, best, excess, quantity, bound, caveat, result)
 
 
 def thermal_caveat(config) -> str:

@@ -65,3 +65,53 @@ def plot_optimal(bound, path: str | os.PathLike, forward=None) -> Path:
     for a in axes:
         a.grid(True, lw=0.4, alpha=0.6)
     return save_figure(fig, path)
+
+
+def plot_score(score, path: str | os.PathLike) -> Path:
+    """Write a PNG of where a run spends what the bound does not: per phase of the cycle's
+    demand, and the coast and brake split by the bound's engine decision
+    (:meth:`hevsim.optimal.Score.by_phase`), the run's fuel (or battery energy) less the
+    bound's, each bar labelled with both.
+
+    Parameters
+    ----------
+    score : Score
+        from :func:`hevsim.score`
+    path : str or os.PathLike
+        the PNG; written atomically
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    shares = score.by_phase()
+    if score.quantity == "fuel_kg":
+        scale, unit, digits = 1000.0, "g", 1
+    else:
+        scale, unit, digits = 1.0, "kWh", 3
+    labels = [f"{s.phase} ({s.seconds:.0f} s)" for s in shares]
+    y = np.arange(len(shares))[::-1]
+    gap = [scale * (s.forward - s.bound) for s in shares]
+    fig = new_figure(9.0, 0.55 * len(shares) + 1.4)
+    ax = fig.subplots(1, 1)
+    # the phases dark, the split of coast and brake lighter
+    colours = ["0.35" if "," not in s.phase else "0.65" for s in shares]
+    ax.barh(y, gap, 0.6, color=colours)
+    for yi, g, share in zip(y, gap, shares, strict=True):
+        text = f"{scale * share.forward:.{digits}f} / {scale * share.bound:.{digits}f} {unit}"
+        ax.annotate(
+            text,
+            (max(g, 0.0), yi),
+            xytext=(4, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize=8,
+        )
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.set_xlabel(f"run less bound [{unit}] (labels: run / bound)")
+    ax.axvline(0.0, color="0.3", lw=0.6)
+    ax.grid(True, axis="x", lw=0.4, alpha=0.6)
+    ax.margins(x=0.25)
+    s = score.optimal.summary
+    ax.set_title(f"{s['vehicle']} on {s['cycle']}: {score.label}", fontsize=10)
+    return save_figure(fig, path)

@@ -36,8 +36,9 @@ _OP_TORQUE_BINS = 25  # torque cells between zero and the full-load maximum
 _LEGEND_HEADROOM = 1.25  # y range above the data's top, so an upper legend covers no curve
 
 
-def _safe_prefix(prefix: str) -> str:
-    # names go into file names: keep letters, digits, '.', '-', '_' and nothing that splits paths
+def safe_prefix(prefix: str) -> str:
+    """``prefix`` fit for a file name: letters, digits, ``.``, ``-`` and ``_`` kept, anything
+    else (a path separator too) made ``_``; "run" when nothing is left."""
     safe = re.sub(r"[^A-Za-z0-9._-]+", "_", prefix).strip("._")
     return safe or "run"
 
@@ -571,7 +572,7 @@ def plot_run(result: Result, out_dir: str | os.PathLike, prefix: str | None = No
         raise TypeError(f"result must be a hevsim Result, got {type(result).__name__}")
     if prefix is None:
         prefix = f"{result.vehicle.name}_{result.cycle.name}"
-    prefix = _safe_prefix(str(prefix))
+    prefix = safe_prefix(str(prefix))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
 
