@@ -154,6 +154,10 @@ def test_paper_writes_report_html_beside_report_md(runs, tmp_path, monkeypatch):
     text = rep.html_path.read_text(encoding="utf-8")
     for title in ("Table 7", "Table 8", "Table 9", "Summary", "Energy audit", "Vehicles"):
         assert title in text, title
+    # where the hybrid spends what its bound does not, in both reports (Score.by_phase)
+    assert "Where the HEV spends what its bound does not" in text
+    md = rep.report_path.read_text(encoding="utf-8")
+    assert "| cycle | traction | coast and brake | of it: bound's engine stopped |" in md
     assert len(_images(text)) == len(rep.figures) == 1  # Fig. 11, embedded
     assert "<script" not in text
     assert sorted(p.name for p in tmp_path.iterdir()) == [

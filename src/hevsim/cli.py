@@ -758,7 +758,13 @@ def print_paper_tables(rep, to: Console) -> None:
     """Tables 7-9 of a reproduction, each readable at 80 columns (Table 9 in two parts)."""
     from rich import box
 
-    from .reports.paper import BOUND_HEADER, TABLE7_HEADER, TABLE8_HEADER, TABLE9_HEADER
+    from .reports.paper import (
+        BOUND_HEADER,
+        TABLE7_HEADER,
+        TABLE8_HEADER,
+        TABLE9_HEADER,
+        WHERE_HEADER,
+    )
 
     rows9 = rep.table9_rows()
     tables = [
@@ -792,6 +798,10 @@ def print_paper_tables(rep, to: Console) -> None:
                 rep.bound_rows(),
             )
         )
+        tables.append(
+            ("Where the HEV spends what its bound does not: run / bound [g]", WHERE_HEADER,
+             rep.where_rows())
+        )  # fmt: skip
     for title, header, rows in tables:
         table = Table(title=escape(title), box=box.SIMPLE_HEAD, padding=(0, 1))
         for col in header:

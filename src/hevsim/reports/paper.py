@@ -141,6 +141,44 @@ class PaperReproduction:
             )
         return rows
 
+    def where_rows(self) -> list[list[str]]:
+        """Where the forward hybrid spends what its bound does not, per cycle: its fuel and
+        the bound's (run / bound [g]) in traction and while coasting and braking, and of that,
+        where the bound stopped its engine, cut its fuel or fuelled it
+        (:meth:`hevsim.optimal.Score.by_phase`; at standstill both burn next to nothing)."""
+        keys = (
+            "traction",
+            "coast and brake",
+            "coast and brake, the bound's engine stopped",
+            "coast and brake, the bound's fuel cut",
+            "coast and brake, the bound's engine fuelled",
+        )
+        rows = []
+        for cycle in PAPER_CYCLES:
+            shares = {s.phase: s for s in self.scores[("hev", cycle)].by_phase()}
+            cells = [
+                f"{_grams(shares[k].forward)} / {_grams(shares[k].bound)}" if k in shares else "-"
+                for k in keys
+            ]
+            rows.append([CYCLE_LABELS[cycle], *cells])
+        return rows
+
+
+def _grams(kg: float) -> str:
+    """``kg`` in grams, to the gram from 100 g up, else to a tenth (a table 80 columns wide)."""
+    g = 1000.0 * kg
+    return f"{g:.0f}" if abs(g) >= 100.0 else f"{g:.1f}"
+
+
+WHERE_HEADER = [
+    "cycle",
+    "traction",
+    "coast and brake",
+    "of it: bound's engine stopped",
+    "bound's fuel cut",
+    "bound's engine fuelled",
+]
+
 
 BOUND_HEADER = [
     "cycle",
@@ -365,6 +403,12 @@ def _write_report(rep: PaperReproduction, out_dir: Path) -> Path:
         "",
         _table(BOUND_HEADER, rep.bound_rows()),
         "",
+        "Where the hybrid spends what its bound does not (`Score.by_phase`, run / bound [g]): "
+        "per phase of each cycle's demand, and the coast and brake split by what the bound "
+        "did with its engine there.",
+        "",
+        _table(WHERE_HEADER, rep.where_rows()),
+        "",
         "## Figures",
         "",
     ]
@@ -400,6 +444,11 @@ def _write_html_report(rep: PaperReproduction, out_dir: Path) -> Path:
                 rep.table9_rows(),
             ),
             ("The best possible — dynamic-programming bound", BOUND_HEADER, rep.bound_rows()),
+            (
+                "Where the HEV spends what its bound does not — run / bound [g]",
+                WHERE_HEADER,
+                rep.where_rows(),
+            ),
         ],
         figures=[(path, Path(path).stem) for path in rep.figures],
     )
