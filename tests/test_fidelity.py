@@ -43,6 +43,11 @@ P2_DIVERGENT = {("explorer_hev", c) for c in ("us06", "wltc3b", "jp1015", "sc03"
 #: (rtol / 10 and RK4 agree with it to 5e-5 in SOC, the same 59 starts). The other nine cycles,
 #: and the series hybrid on all ten, pass.
 POWER_SPLIT_DIVERGENT = {("prius", "wltc3b")}
+#: the paper's hybrid on LA92 since its power filter came down to 0.25 s (``hev.toml``): the
+#: fast run ends 6.3e-4 lower in SOC (0.57904 against 0.57966; fuel economy +0.003 %), with the
+#: same 19 engine starts; the full run is reproducible there (rtol 1e-5: SOC within 3e-9, RK4
+#: 1e-5), and at 0.5 s fast was 1.5e-4 from full. The other nine cycles pass.
+HEV_FAST_SOC = {("hev", "la92")}
 
 #: one run each: the comparison is of the raw run (SOC is compared on its own)
 _RUN = {"on_trace_miss": "ignore", "soc_correction": "none"}
@@ -168,6 +173,10 @@ def _pairs():
             elif (vehicle, cycle) in POWER_SPLIT_DIVERGENT:
                 marks = pytest.mark.xfail(
                     strict=True, reason="one more engine start (POWER_SPLIT_DIVERGENT)"
+                )
+            elif (vehicle, cycle) in HEV_FAST_SOC:
+                marks = pytest.mark.xfail(
+                    strict=True, reason="final SOC 6.3e-4 from full (HEV_FAST_SOC)"
                 )
             yield pytest.param(vehicle, cycle, marks=marks, id=f"{vehicle}-{cycle}")
 

@@ -37,14 +37,16 @@ def _fe(runs, vehicle, cycle):
 #: 5.1 % under on NEDC (3.0 % on FTP-75), the strategy 3.7-6.0 % above its bound. Since its
 #: fuel-cut speed is 1800 rpm, not the baseline's 1100 (chosen by the bound; the ECMS's s0
 #: rule then 2.3), 4.8 % under on NEDC and 5.6 % on HWFET, the strategy 3.4-5.7 % above it.
+#: Since its power filter is 0.25 s, not the baseline's 0.5 (chosen by the bound), 5.4 % under
+#: on HWFET, the strategy 3.2-5.4 % above it.
 PAPER_GAP = (
     "the bound's improvement is below the paper's with these components, and the forward "
-    "strategy is 3.4-5.7 % above its bound (README, 'Where we differ')"
+    "strategy is 3.2-5.4 % above its bound (README, 'Where we differ')"
 )
 #: why the hybrid is more than 5 % under Table 9 on HWFET
 HEV_UNDER_PAPER = (
     "with the rolling resistance calibrated on the baseline after its fuel cut became its "
-    "bound's (0.0128), the hybrid is 5.6 % under the paper on HWFET, where its bound gains "
+    "bound's (0.0128), the hybrid is 5.4 % under the paper on HWFET, where its bound gains "
     "only 0.7 % on the baseline (README, 'The baseline's fuel cut')"
 )
 
@@ -79,14 +81,8 @@ def test_improvement_within_4_points_of_paper(paper_runs, cycle):
     [
         "nedc",
         "ftp75",
-        pytest.param(
-            "hwfet",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="HWFET -0.1 %: its bound is +0.7 %, less than a forward run's own "
-                "distance from its bound (baseline 2.3 %, hybrid 3.5 %)",
-            ),
-        ),
+        # +0.1 % since the hybrid's 0.25 s power filter (its bound: +0.7 %)
+        "hwfet",
         "jp1015",
     ],
 )

@@ -84,10 +84,12 @@ class SimulationConfig(Params):
     ``automatic_kernels.fast_lockup``) within 0.11 % and 0.04 km/h. The series hybrid
     (``note_epower``) passes on every cycle, the power split (``prius``) on all but WLTC 3b,
     where its fast run starts the engine once more (60 against 59) and ends 2.5e-3 lower in
-    SOC (fuel +0.10 %). The P2 hybrid (``explorer_hev``) is outside the tolerance on US06,
-    WLTC 3b, JP 10-15, SC03 and LA92 (fuel up to 1.4 %): its ECMS's threshold decisions
-    diverge under any change of the integration, the full fidelity's own ``rtol`` and RK4
-    included (``tests/test_fidelity.py``, ``P2_DIVERGENT`` and ``POWER_SPLIT_DIVERGENT``).
+    SOC (fuel +0.10 %); the paper's hybrid on all but LA92, where its fast run ends 6.3e-4
+    lower in SOC (fuel +0.003 %, the same engine starts). The P2 hybrid (``explorer_hev``) is
+    outside the tolerance on US06, WLTC 3b, JP 10-15, SC03 and LA92 (fuel up to 1.4 %): its
+    ECMS's threshold decisions diverge under any change of the integration, the full
+    fidelity's own ``rtol`` and RK4 included (``tests/test_fidelity.py``, ``P2_DIVERGENT``,
+    ``POWER_SPLIT_DIVERGENT`` and ``HEV_FAST_SOC``).
     The test holds fuel economy and energy consumption to 0.3 %, final SOC to 5e-4, the rms
     speed error to 0.01 km/h, its peak to 0.05 km/h and the audit residual to 1e-4.
 
