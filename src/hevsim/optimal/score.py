@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers.optimal_kernels import MODE_FUEL_CUT, MODE_FUELLED, MODE_OFF
 from ..units import J_PER_KWH
 from .dp import (
     PHASE_COAST_BRAKE,
@@ -31,9 +32,9 @@ SCORE_SETTINGS = OptimalSettings(soc_step=0.001)
 
 #: the bound's engine decisions a coast-and-brake share is split by (``engine_mode``)
 ENGINE_MODE_NAMES = {
-    0: "the bound's engine stopped",
-    1: "the bound's engine fuelled",
-    2: "the bound's fuel cut",
+    MODE_OFF: "the bound's engine stopped",
+    MODE_FUELLED: "the bound's engine fuelled",
+    MODE_FUEL_CUT: "the bound's fuel cut",
 }
 
 
