@@ -16,6 +16,7 @@ import numpy as np
 import hevsim
 from hevsim.controllers.optimal_kernels import MODE_OFF
 from hevsim.optimal import OptimalSettings, optimal
+from hevsim.optimal.score import step_integrals
 
 CYCLES = ("nedc", "ftp75", "hwfet", "jp1015")
 
@@ -41,11 +42,9 @@ def isa_energy_per_phase(run, b, sign):
     """The ISA's electrical energy [J], generating (``sign`` -1) or motoring (+1), per phase of
     the cycle's demand, forward and bound."""
     t_u = np.asarray(b.time_s)
-    time_s = np.asarray(run.time_s)
     p = np.asarray(run["isa_electrical_power_w"])
     p = np.minimum(p, 0.0) if sign < 0 else np.maximum(p, 0.0)
-    cum = np.concatenate(([0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(time_s))))
-    fwd_step = np.diff(np.interp(t_u, time_s, cum))
+    fwd_step = step_integrals(run.time_s, p, t_u)
     pb = np.asarray(b["isa_electrical_power_w"])
     bnd_step = (np.minimum(pb, 0.0) if sign < 0 else np.maximum(pb, 0.0)) * np.diff(t_u)
     phase = np.asarray(b["demand_phase"])

@@ -52,7 +52,6 @@ from ..controllers.optimal_kernels import (
     dp_forward_starts,
     soc_change_table,
     step_fuel_tables,
-    wheel_output_torque,
 )
 from ..core import layout as L
 from ..cycles import DriveCycle, load_cycle
@@ -256,15 +255,21 @@ PHASE_NAMES = {
 STANDSTILL_SPEED_M_S = 0.05
 
 
-def demand_phases(p, v_mean, accel, sin_g, cos_g) -> np.ndarray:
-    """Each step's PHASE_*: standstill below STANDSTILL_SPEED_M_S, else the sign of the
-    tractive force the step needs (inertia at the equivalent mass plus the road load)."""
-    force = np.array(
+def tractive_forces(p, v_mean, accel, sin_g, cos_g) -> np.ndarray:
+    """The tractive force [N] each step needs: inertia at the equivalent mass plus the road
+    load at the step's mean speed (negative: the step brakes)."""
+    return np.array(
         [
             p[L.P_EQUIVALENT_MASS] * accel[k] + road_load_force(p, v_mean[k], sin_g[k], cos_g[k])
             for k in range(len(v_mean))
         ]
     )
+
+
+def demand_phases(p, v_mean, accel, sin_g, cos_g) -> np.ndarray:
+    """Each step's PHASE_*: standstill below STANDSTILL_SPEED_M_S, else the sign of the
+    tractive force the step needs (:func:`tractive_forces`)."""
+    force = tractive_forces(p, v_mean, accel, sin_g, cos_g)
     phase = np.where(force > 0.0, PHASE_TRACTION, PHASE_COAST_BRAKE)
     return np.where(v_mean < STANDSTILL_SPEED_M_S, PHASE_STANDSTILL, phase).astype(np.int64)
 
@@ -398,10 +403,8 @@ def _engine_bound(
                      1 if has_isa else 0, 0 if paid else 1, p0, inv_dp, fuel, dec,
                      effort)  # fmt: skip
     if paid:
-        braking = np.array(
-            [wheel_output_torque(p, v_mean[k], accel[k], sin_g[k], cos_g[k]) <= 0.0
-             for k in range(n_steps)]
-        )  # fmt: skip
+        # the IVT output torque has the tractive force's sign
+        braking = tractive_forces(p, v_mean, accel, sin_g, cos_g) <= 0.0
         effort[braking] = 1.0  # the stopped engine's brakes meet any braking demand
     w_best, t_isa_best, t_e_best = dec[..., 0], dec[..., 1], dec[..., 2]
     mode_best = dec[..., 3].astype(np.int64)

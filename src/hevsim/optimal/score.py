@@ -30,12 +30,27 @@ from .dp import (
 SCORE_SETTINGS = OptimalSettings(soc_step=0.001)
 
 
+def step_integrals(time_s, values, t_u) -> np.ndarray:
+    """The integral of a logged signal ``values`` on ``time_s`` [s] over each step of ``t_u``
+    (trapezoids on the log, the running integral interpolated at the step ends)."""
+    time_s = np.asarray(time_s, dtype=float)
+    values = np.asarray(values, dtype=float)
+    steps = 0.5 * (values[1:] + values[:-1]) * np.diff(time_s)
+    running = np.concatenate(([0.0], np.cumsum(steps)))
+    return np.diff(np.interp(t_u, time_s, running))
+
+
 #: the bound's engine decisions a coast-and-brake share is split by (``engine_mode``)
 ENGINE_MODE_NAMES = {
     MODE_OFF: "the bound's engine stopped",
     MODE_FUELLED: "the bound's engine fuelled",
     MODE_FUEL_CUT: "the bound's fuel cut",
 }
+
+
+def coast_share_name(mode: int) -> str:
+    """The ``phase`` of the coast-and-brake share where the bound's engine ``mode`` was."""
+    return f"{PHASE_NAMES[PHASE_COAST_BRAKE]}, {ENGINE_MODE_NAMES[mode]}"
 
 
 @dataclass(frozen=True)
@@ -116,13 +131,11 @@ class Score:
         time_s = np.asarray(self.run.time_s, dtype=float)
         if self.quantity == "fuel_kg":
             cumulative = np.asarray(self.run["fuel_mass_kg"], dtype=float)
+            run_step = np.diff(np.interp(t_u, time_s, cumulative))
             bound_step = np.asarray(bound["fuel_rate_kg_s"]) * dt
         else:
-            power = np.asarray(self.run["battery_power_w"], dtype=float)
-            steps = 0.5 * (power[1:] + power[:-1]) * np.diff(time_s)
-            cumulative = np.concatenate(([0.0], np.cumsum(steps))) / J_PER_KWH
+            run_step = step_integrals(time_s, self.run["battery_power_w"], t_u) / J_PER_KWH
             bound_step = np.asarray(bound["battery_power_w"]) * dt / J_PER_KWH
-        run_step = np.diff(np.interp(t_u, time_s, cumulative))
 
         def share(label, on):
             return ScoreShare(
@@ -133,10 +146,10 @@ class Score:
         if "engine_mode" in bound.data:
             mode = np.asarray(bound["engine_mode"]).astype(int)
             coast = phase == PHASE_COAST_BRAKE
-            for code, name in ENGINE_MODE_NAMES.items():
+            for code in ENGINE_MODE_NAMES:
                 on = coast & (mode == code)
                 if on.any():
-                    shares.append(share(f"{PHASE_NAMES[PHASE_COAST_BRAKE]}, {name}", on))
+                    shares.append(share(coast_share_name(code), on))
         return shares
 
 

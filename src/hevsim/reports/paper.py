@@ -146,12 +146,14 @@ class PaperReproduction:
         the bound's (run / bound [g]) in traction and while coasting and braking, and of that,
         where the bound stopped its engine, cut its fuel or fuelled it
         (:meth:`hevsim.optimal.Score.by_phase`; at standstill both burn next to nothing)."""
+        from ..controllers.optimal_kernels import MODE_FUEL_CUT, MODE_FUELLED, MODE_OFF
+        from ..optimal.dp import PHASE_COAST_BRAKE, PHASE_NAMES, PHASE_TRACTION
+        from ..optimal.score import coast_share_name
+
         keys = (
-            "traction",
-            "coast and brake",
-            "coast and brake, the bound's engine stopped",
-            "coast and brake, the bound's fuel cut",
-            "coast and brake, the bound's engine fuelled",
+            PHASE_NAMES[PHASE_TRACTION],
+            PHASE_NAMES[PHASE_COAST_BRAKE],
+            *(coast_share_name(m) for m in (MODE_OFF, MODE_FUEL_CUT, MODE_FUELLED)),
         )
         rows = []
         for cycle in PAPER_CYCLES:
